@@ -16,7 +16,7 @@ if [ -d "$data" ]; then
 else
     echo "no corpus at $data: C3D and TRC targets start from an empty corpus" >&2
 fi
-cp "$here"/../src/model/builtin/*.toml "$here"/../examples/models/*.toml "$here/corpus/model_toml/"
+cp "$here"/../crates/data/src/model/builtin/*.toml "$here"/../examples/models/*.toml "$here/corpus/model_toml/"
 cp "$here"/../examples/maps/*.toml "$here/corpus/label_map/"
 echo "seeded: $(ls "$here/corpus/c3d" | wc -l) C3D, $(ls "$here/corpus/trc" | wc -l) TRC, \
 $(ls "$here/corpus/model_toml" | wc -l) models, $(ls "$here/corpus/label_map" | wc -l) maps"

@@ -4,6 +4,8 @@
 //! Yoshikawa et al., *4D human body posture estimation based on a motion capture system and a
 //! multi-rigid link model* (IEEE EMBC 2012).
 //!
+//! ## Brief overview
+//!
 //! Data flows one way, and every stage is a plain function of plain data. A reader
 //! ([`io::read_trial`]: C3D or TRC) returns a [`Trial`] (marker trajectories in metres, missing
 //! samples explicit, analog channels, force platforms, events). [`condition`] fills short gaps
@@ -18,34 +20,47 @@
 //! them, [`export`] hands them to OpenSim, C3D readers and animation tools; [`pipeline`] chains
 //! the stages for one trial and [`batch`] for many; [`simulate`] makes trials with known answers.
 //!
+//! ## Layers
+//!
+//! This crate is a facade over the workspace's layer crates, each depending only on those
+//! before it (the compiler keeps the direction):
+//!
+//! 1. `linkfit-data`: [`trial`], [`model`], [`request`] — plain types;
+//! 2. `linkfit-io`: [`io`] — C3D, TRC and CSV readers and writers;
+//! 3. `linkfit-core`: [`condition`], [`estimate`], [`skin`], [`simulate`] — no I/O;
+//! 4. `linkfit-products`: [`output`], [`export`], [`report`], [`inspect`];
+//! 5. `linkfit-app`: [`pipeline`], [`batch`];
+//! 6. front ends: the `linkfit` command line (feature `cli`, on by default), Python.
+//!
 //! ```
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
 //! use linkfit::estimate::{fit, FitOptions};
 //! use linkfit::simulate::{simulate, SimOptions};
 //!
 //! // A simulated walk of the paper's right leg (markers under the paper's names).
-//! let sim = simulate(&SimOptions { frames: 600, ..SimOptions::default() }).unwrap();
-//! let model = linkfit::model::load("paper-right-leg").unwrap();
-//! let result = fit(&sim.trial, &model, &FitOptions::default()).unwrap();
-//! let knee = result.joints.iter().find(|j| j.name == "knee").unwrap();
+//! let sim = simulate(&SimOptions { frames: 600, ..SimOptions::default() })?;
+//! let model = linkfit::model::load("paper-right-leg")?;
+//! let result = fit(&sim.trial, &model, &FitOptions::default())?;
+//! let knee = result.joints.iter().find(|j| j.name == "knee").ok_or("no knee")?;
 //! // Without noise, the knee centre is found where the simulation put it.
-//! let truth = &sim.truth.joints.iter().find(|j| j.name == "knee").unwrap().centre_m[300];
-//! let found = knee.centres[300].unwrap();
-//! assert!((found - nalgebra::Vector3::from(*truth)).norm() < 1e-6);
+//! let truth = sim.truth.joints.iter().find(|j| j.name == "knee").ok_or("no knee")?;
+//! let found = knee.centres[300].ok_or("knee missing in frame 300")?;
+//! assert!((found - nalgebra::Vector3::from(truth.centre_m[300])).norm() < 1e-6);
+//! # Ok(()) }
 //! ```
 
-pub mod batch;
-pub mod condition;
-pub mod estimate;
-pub mod export;
-pub mod inspect;
-pub mod io;
-pub mod model;
-pub mod output;
-pub mod pipeline;
-pub mod report;
-pub mod simulate;
-pub mod skin;
-pub mod trial;
+pub use linkfit_app::{batch, pipeline};
+pub use linkfit_core::{condition, estimate, simulate, Fitted};
+pub use linkfit_data::{model, request, trial};
+pub use linkfit_io as io;
+pub use linkfit_products::{export, inspect, output, report};
 
-pub use model::Model;
+/// Skin-motion sensitivity (the paper's Sec. III-B): the analysis ([`linkfit_core::skin`]) and
+/// its files ([`linkfit_products::skin`]: `output`, `svg`).
+pub mod skin {
+    pub use linkfit_core::skin::*;
+    pub use linkfit_products::skin::{output, svg};
+}
+
+pub use linkfit_data::{FitRequest, Model};
 pub use trial::{Markers, Trial};

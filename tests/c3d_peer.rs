@@ -96,7 +96,7 @@ fn close(a: f64, b: f64, tol: f64) -> bool {
 }
 
 /// Every disagreement between `t` and the reference entry `r`, as (field, message).
-fn compare(t: &Trial, r: &Value) -> Vec<(&'static str, String)> {
+fn compare(t: &Trial, params: &c3d::Parameters, r: &Value) -> Vec<(&'static str, String)> {
     let mut d: Vec<(&'static str, String)> = Vec::new();
     let ref_labels: Vec<&str> = r["labels"]
         .as_array()
@@ -276,7 +276,7 @@ fn compare(t: &Trial, r: &Value) -> Vec<(&'static str, String)> {
             ),
         ));
     }
-    compare_events(t, r, &mut d);
+    compare_events(t, params, r, &mut d);
     d
 }
 
@@ -287,7 +287,12 @@ fn compare(t: &Trial, r: &Value) -> Vec<(&'static str, String)> {
 /// So the test applies the same mapping to linkfit's decoding of EVENT:TIMES and compares that
 /// with the reference (which checks the decoding), then checks that linkfit's events are the
 /// reference's labels with times `60 × minutes + seconds` of that same decoding.
-fn compare_events(t: &Trial, r: &Value, d: &mut Vec<(&'static str, String)>) {
+fn compare_events(
+    t: &Trial,
+    params: &c3d::Parameters,
+    r: &Value,
+    d: &mut Vec<(&'static str, String)>,
+) {
     let ref_labels: Vec<String> = r["events"]
         .as_array()
         .unwrap()
@@ -298,7 +303,6 @@ fn compare_events(t: &Trial, r: &Value, d: &mut Vec<(&'static str, String)>) {
         .as_array()
         .map(|a| a.iter().map(|v| v.as_f64().unwrap()).collect())
         .unwrap_or_default();
-    let params = t.c3d_parameters.as_ref().unwrap();
     if params.group("EVENT").is_none() {
         // Without an EVENT group the events come from the header, which the reference does
         // not record (it lists none); the unit tests check header events.
@@ -374,7 +378,7 @@ fn corpus_agrees_with_the_peer_reference() {
     println!("{:<80} result", "file");
     for (rel, r) in &refs {
         let path = dir.join(rel);
-        let result = c3d::read(&path);
+        let result = c3d::read_with_parameters(&path);
         if r.get("reader").is_none_or(Value::is_null) {
             match result {
                 Err(e) => {
@@ -386,7 +390,7 @@ fn corpus_agrees_with_the_peer_reference() {
                     println!("{rel:<80} error as expected: {}", e.kind);
                     errors_ok += 1;
                 }
-                Ok(t) => {
+                Ok((t, _)) => {
                     println!("{rel:<80} READ ({} frames) but no peer can", t.n_frames());
                     failures.push(format!("{rel}: read, but no peer can read it"));
                 }
@@ -394,15 +398,15 @@ fn corpus_agrees_with_the_peer_reference() {
             continue;
         }
         readable += 1;
-        let t = match result {
-            Ok(t) => t,
+        let (t, params) = match result {
+            Ok(tp) => tp,
             Err(e) => {
                 println!("{rel:<80} ERROR {e}");
                 failures.push(format!("{rel}: {e}"));
                 continue;
             }
         };
-        let diffs = compare(&t, r);
+        let diffs = compare(&t, &params, r);
         let allowed = ALLOWED.iter().find(|(f, _, _)| f == rel);
         let (ok, not_ok): (Vec<_>, Vec<_>) = diffs
             .iter()

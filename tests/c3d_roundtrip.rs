@@ -103,9 +103,14 @@ fn assert_same(a: &Trial, b: &Trial, what: &str) {
 }
 
 fn round_trip(t: &Trial, name: &str) -> Trial {
+    round_trip_with(t, None, name).0
+}
+
+/// Writes `t` with the parameter section `p` and reads it back with its parameters.
+fn round_trip_with(t: &Trial, p: Option<&c3d::Parameters>, name: &str) -> (Trial, c3d::Parameters) {
     let out = temp_path(name);
-    c3d::write(&out, t).unwrap();
-    let back = c3d::read(&out).unwrap();
+    c3d::write_with_parameters(&out, t, p).unwrap();
+    let back = c3d::read_with_parameters(&out).unwrap();
     std::fs::remove_file(&out).unwrap();
     back
 }
@@ -130,12 +135,10 @@ fn corpus_files_round_trip() {
         "kineticstoolkit/data/walk.c3d",
     ] {
         let path = dir.join(rel);
-        let a = c3d::read(&path).unwrap();
-        let b = round_trip(&a, path.file_name().unwrap().to_str().unwrap());
+        let (a, pa) = c3d::read_with_parameters(&path).unwrap();
+        let (b, pb) = round_trip_with(&a, Some(&pa), path.file_name().unwrap().to_str().unwrap());
         assert_same(&a, &b, rel);
         // Parameters that do not describe the data are preserved.
-        let pa = a.c3d_parameters.as_ref().unwrap();
-        let pb = b.c3d_parameters.as_ref().unwrap();
         for g in &pa.groups {
             if g.name.is_empty() {
                 continue;
@@ -218,9 +221,8 @@ fn synthetic() -> Trial {
 #[test]
 fn synthetic_trial_with_labels2_round_trips() {
     let t = synthetic();
-    let back = round_trip(&t, "synthetic.c3d");
+    let (back, ps) = round_trip_with(&t, None, "synthetic.c3d");
     assert_same(&t, &back, "synthetic");
-    let ps = back.c3d_parameters.as_ref().unwrap();
     assert_eq!(ps.get_strings("POINT", "LABELS").unwrap().len(), 255);
     assert_eq!(ps.get_strings("POINT", "LABELS2").unwrap().len(), 45);
     assert_eq!(ps.get_count("POINT", "USED"), Some(300));
@@ -241,7 +243,7 @@ fn synthetic_trial_with_labels2_round_trips() {
 fn other_units_are_written_in_the_trials_unit() {
     let mut t = synthetic();
     t.units = LengthUnit::M;
-    let bytes = c3d::to_bytes(&t).unwrap();
+    let bytes = c3d::to_bytes(&t, None).unwrap();
     let back = c3d::read_bytes(&bytes, Path::new("m.c3d")).unwrap();
     assert_eq!(back.units, LengthUnit::M);
     assert_same(&t, &back, "metres");
@@ -256,7 +258,7 @@ fn unwritable_trials_are_errors() {
     assert!(!temp_path("bad.c3d").exists());
     let mut t = synthetic();
     t.point_rate_hz = 0.0;
-    assert!(c3d::to_bytes(&t).is_err());
+    assert!(c3d::to_bytes(&t, None).is_err());
 }
 
 /// A trial large enough (19 MB of point data) that the reader decodes it in parallel: every

@@ -395,7 +395,7 @@ fn synthetic_c3d() -> Vec<u8> {
         ..Default::default()
     };
     let sim = linkfit::simulate::simulate(&opts).expect("simulate");
-    c3d::to_bytes(&sim.trial).expect("write synthetic C3D")
+    c3d::to_bytes(&sim.trial, None).expect("write synthetic C3D")
 }
 
 /// The structure of a C3D file, as far as it can be found: the offsets where a mutation is
@@ -1146,8 +1146,8 @@ where
 
 fn model_seeds() -> Vec<(String, Vec<u8>)> {
     vec![
-        repo_text("src/model/builtin/paper-right-leg.toml"),
-        repo_text("src/model/builtin/paper-right-leg-cluster.toml"),
+        repo_text("crates/data/src/model/builtin/paper-right-leg.toml"),
+        repo_text("crates/data/src/model/builtin/paper-right-leg-cluster.toml"),
         repo_text("examples/models/gait2354-right-leg.toml"),
     ]
 }

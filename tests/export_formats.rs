@@ -179,7 +179,7 @@ fn mot_of_step3_has_the_clinical_angles_of_the_kinematics_and_the_truth() {
         .as_ref()
         .expect("paper-right-leg has anatomical frames");
     let dir = temp_dir("export-mot-step3");
-    let written = write_exports(&dir, &f, &[ExportFormat::Mot]).unwrap();
+    let written = write_exports(&dir, &f, None, &[ExportFormat::Mot]).unwrap();
     let s = parse_storage(&std::fs::read_to_string(&written[0]).unwrap());
     assert_eq!(s.keys["inDegrees"], "yes");
     assert_eq!(
@@ -396,7 +396,7 @@ fn c3d_reads_back_with_the_added_points() {
     let f = fitted(&trial);
     let fit = &f.fit;
     let dir = temp_dir("export-c3d");
-    let written = match write_exports(&dir, &f, &[ExportFormat::C3d]) {
+    let written = match write_exports(&dir, &f, None, &[ExportFormat::C3d]) {
         Ok(w) => w,
         Err(e) if matches!(e.kind, linkfit::io::ErrorKind::Unsupported(_)) => {
             println!("SKIPPED: this build has no C3D writer yet ({e})");
@@ -452,7 +452,7 @@ fn exports_refuse_a_fit_of_another_trial() {
     let mut f = fitted(&trial);
     f.trial.markers.truncate_frames(0, 100);
     let dir = temp_dir("export-mismatch");
-    let e = write_exports(&dir, &f, &[ExportFormat::C3d]).unwrap_err();
+    let e = write_exports(&dir, &f, None, &[ExportFormat::C3d]).unwrap_err();
     assert!(e.to_string().contains("fit.c3d"), "{e}");
     assert!(!dir.join("fit.c3d").exists());
     let _ = std::fs::remove_dir_all(&dir);
@@ -473,7 +473,7 @@ fn c3d_export_of_a_real_trial_keeps_analog_and_force_plates() {
     .unwrap();
     let (trial, fit) = (&f.trial, &f.fit);
     let dir = temp_dir("export-c3d-qualisys");
-    let written = write_exports(&dir, &f, &[ExportFormat::C3d]).unwrap();
+    let written = write_exports(&dir, &f, f.c3d_parameters.as_ref(), &[ExportFormat::C3d]).unwrap();
     let back = linkfit::io::read_trial(&written[0]).unwrap();
     let n0 = trial.markers.n_markers();
     assert_eq!(back.markers.labels()[..n0], trial.markers.labels()[..]);

@@ -90,8 +90,8 @@ fn bad_trials_name_the_file_and_what_to_do() {
 fn bad_models_and_maps_name_the_file_the_segment_and_the_marker() {
     let d = scratch("models");
     walk(&d, "walk.c3d");
-    let builtin =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("src/model/builtin/paper-right-leg.toml");
+    let builtin = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("crates/data/src/model/builtin/paper-right-leg.toml");
     let text = std::fs::read_to_string(builtin).unwrap();
     assert!(text.contains("parent = \"pelvis\""));
     std::fs::write(

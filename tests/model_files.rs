@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use linkfit::model::{self, check, labels, FrameMethod, LabelMap, ModelError, Point};
+use linkfit::model::{self, labels, FrameMethod, LabelMap, ModelError, Point};
 
 fn parse(text: &str) -> Result<linkfit::Model, ModelError> {
     model::from_toml_str(text, Path::new("test.toml"))
@@ -394,7 +394,7 @@ fn triad_check_flags_the_paper_pelvis_and_passes_the_others() {
     })
     .unwrap();
     let paper = model::load("paper-right-leg").unwrap();
-    let c = check::triad_conditions(&paper, &sim.trial);
+    let c = linkfit::estimate::triad_conditions(&paper, &sim.trial);
     assert_eq!(c.len(), 4);
     assert_eq!(c[0].segment, "pelvis");
     // The simulated pelvis triangle: incenter 7.7 mm from its centroid (by hand from the
@@ -411,11 +411,11 @@ fn triad_check_flags_the_paper_pelvis_and_passes_the_others() {
         assert_eq!(other.frames, 300);
     }
     let cluster = model::load("paper-right-leg-cluster").unwrap();
-    assert!(check::triad_conditions(&cluster, &sim.trial).is_empty());
+    assert!(linkfit::estimate::triad_conditions(&cluster, &sim.trial).is_empty());
     // A trial without the pelvis markers: the triad cannot be made, and says why.
     let markers = linkfit::Markers::new(vec!["GT".into()], 3);
     let empty = linkfit::Trial::from_markers(markers, 100.0);
-    let c = check::triad_conditions(&paper, &empty);
+    let c = linkfit::estimate::triad_conditions(&paper, &empty);
     assert!(c[0]
         .warning
         .as_deref()

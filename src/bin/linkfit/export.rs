@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use linkfit::export::{write_exports, ExportFormat};
 
-use crate::report::{refit, Fitted};
+use crate::report::{refit, FittedTrial};
 
 /// Arguments of `linkfit export`.
 #[derive(clap::Args)]
@@ -33,8 +33,8 @@ pub fn parse_formats(s: &str) -> Result<Formats, String> {
 }
 
 /// Writes the exports of `f` into `dir` and prints their paths.
-pub fn write(dir: &Path, f: &Fitted, formats: &[ExportFormat]) -> anyhow::Result<()> {
-    for p in write_exports(dir, f, formats)? {
+pub fn write(dir: &Path, f: &FittedTrial, formats: &[ExportFormat]) -> anyhow::Result<()> {
+    for p in write_exports(dir, f, f.c3d_parameters.as_ref(), formats)? {
         println!("  {}", p.display());
     }
     Ok(())

@@ -136,9 +136,13 @@ fn run_single(
     map: Option<LabelMap>,
     static_trial: Option<linkfit::Trial>,
 ) -> anyhow::Result<()> {
-    let trial = linkfit::pipeline::read_named(trial_path)?;
+    let rec = linkfit::pipeline::read_recording(trial_path)?;
     let req = request(args, trial_path);
-    let fitted = linkfit::pipeline::run_trial(&req, model, map.as_ref(), trial, static_trial)?;
+    let fitted = linkfit::pipeline::run_trial(&req, model, map.as_ref(), rec.trial, static_trial)?;
+    let fitted = linkfit::pipeline::FittedTrial {
+        fitted,
+        c3d_parameters: rec.c3d,
+    };
     for n in &fitted.notes {
         println!("{n}");
     }

@@ -22,11 +22,11 @@ pub struct Args {
     pub skin: Option<String>,
 }
 
-pub use linkfit::pipeline::Fitted;
+pub use linkfit::pipeline::{Fitted, FittedTrial};
 
 /// Redoes the fit recorded in `dir/summary.json`, checking that it still has the recorded
 /// number of frames (the trial file has not been replaced meanwhile).
-pub fn refit(dir: &Path) -> anyhow::Result<Fitted> {
+pub fn refit(dir: &Path) -> anyhow::Result<FittedTrial> {
     let input = linkfit::output::read_input(dir)?;
     let fitted = linkfit::pipeline::run(&input)
         .with_context(|| format!("redoing the fit recorded in {}", dir.display()))?;

@@ -1,0 +1,481 @@
+//! Whole archives: fitting many trials at once, in parallel, each into its own output folder,
+//! with a summary of what happened to every trial.
+//!
+//! - [`collect_inputs`] turns the command line's trial arguments into a list of trial files:
+//!   a file is taken as is, a folder is searched recursively for `*.c3d` and `*.trc` (any
+//!   case; files named like linkfit's own outputs, such as `joint_centres.trc`, are skipped),
+//!   and `@list.txt` reads one path per line (blank lines and lines starting with `#`
+//!   are skipped; relative paths are relative to the list's folder).
+//! - [`output_folders`] names each trial's output folder after the file's stem, adding `-2`,
+//!   `-3`... in input order when two trials share a stem (compared without case, so that the
+//!   folders stay distinct on case-insensitive file systems).
+//! - [`prepare_output`] keeps outputs safe: the output folder may not be an input file nor
+//!   contain one; a folder that already holds files is refused unless `force`, and then only
+//!   linkfit's own output files ([`KNOWN_OUTPUTS`], `batch.json` and trial folders holding only
+//!   those) are removed before the run, so a new run's files are never mixed with an earlier
+//!   run's. Files linkfit does not know are never deleted.
+//! - [`fit_batch`] fits every trial on rayon's thread pool (every core, or the pool the caller
+//!   installs), calls a progress callback after each trial, and writes `batch.json`
+//!   ([`BatchSummary`]) atomically. One bad trial never stops the others: its error message is
+//!   its entry in the summary.
+//!
+//! Inputs are only ever read.
+
+use std::collections::HashMap;
+use std::path::{Component, Path, PathBuf};
+use std::time::Instant;
+
+use rayon::prelude::*;
+
+use crate::pipeline::FitRequest;
+use linkfit_core::estimate::Fit;
+use linkfit_data::model::labels::LabelMap;
+use linkfit_data::Model;
+use linkfit_io::{Error, ErrorKind};
+
+/// The files a fit writes into its output folder (see [`linkfit_products::output::write_fit`]), and the
+/// report that may sit beside them. `--force` removes exactly these (and `batch.json`).
+pub const KNOWN_OUTPUTS: &[&str] = &[
+    "summary.json",
+    "poses.csv",
+    "angles.csv",
+    "joint_centres.trc",
+    "vmarkers.trc",
+    "report.html",
+    "angles.mot",
+    "fit.c3d",
+    "fit.bvh",
+];
+
+/// The name of the batch summary in the batch's output folder.
+pub const SUMMARY_FILE: &str = "batch.json";
+
+/// What a batch fit does besides fitting.
+#[derive(Debug, Clone, Default)]
+pub struct BatchOptions {
+    /// The request every trial is fitted with; its `trial` is replaced by each input, and it is
+    /// recorded (with that trial) in each output folder's `summary.json`.
+    pub request: FitRequest,
+    /// A label map applied to every trial.
+    pub map: Option<LabelMap>,
+    /// A static trial for landmark calibration, applied to every trial.
+    pub static_trial: Option<linkfit_data::Trial>,
+}
+
+/// The outcome of one trial of a batch.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct TrialResult {
+    /// The trial file, as given.
+    pub input: PathBuf,
+    /// Its output folder.
+    pub output: PathBuf,
+    /// `"ok"` or `"failed"`.
+    pub status: &'static str,
+    /// The error message when the trial failed (names the file and what to do).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
+    /// Frames in the trial (0 when it could not be read).
+    pub frames: usize,
+    /// Wall time of this trial: read, fit and write (s).
+    pub seconds: f64,
+}
+
+impl TrialResult {
+    /// Whether the trial was fitted and written.
+    pub fn is_ok(&self) -> bool {
+        self.error.is_none()
+    }
+}
+
+/// What `batch.json` holds: one entry per trial, in input order.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct BatchSummary {
+    /// The model fitted.
+    pub model: String,
+    /// Trials fitted and written.
+    pub ok: usize,
+    /// Trials that failed.
+    pub failed: usize,
+    /// Wall time of the whole batch (s).
+    pub seconds: f64,
+    /// One entry per trial.
+    pub trials: Vec<TrialResult>,
+}
+
+/// Why a batch could not start (a single trial's failure is not one of these: it is recorded in
+/// the summary).
+#[derive(Debug, thiserror::Error)]
+pub enum BatchError {
+    /// An input argument names nothing readable, or a folder or list holds no trial.
+    #[error("{}: {msg}", path.display())]
+    Input {
+        /// The argument.
+        path: PathBuf,
+        /// What is wrong and what to do.
+        msg: String,
+    },
+    /// The output folder is unsafe to write into (see [`prepare_output`]).
+    #[error("{}: {msg}", path.display())]
+    Output {
+        /// The output folder.
+        path: PathBuf,
+        /// What is wrong and what to do.
+        msg: String,
+    },
+    /// Reading or writing failed.
+    #[error(transparent)]
+    Io(#[from] Error),
+}
+
+/// The trial files named by command-line arguments: files as given, folders searched
+/// recursively for `*.c3d` and `*.trc` (sorted by path), `@FILE` lists (see the module
+/// documentation). A file named directly is kept whatever its extension (the reader then says
+/// what is wrong with it); a folder or list that yields no trial is an error.
+pub fn collect_inputs(args: &[PathBuf]) -> Result<Vec<PathBuf>, BatchError> {
+    let mut out = Vec::new();
+    for arg in args {
+        if let Some(list) = arg.to_str().and_then(|s| s.strip_prefix('@')) {
+            let list = Path::new(list);
+            let text = std::fs::read_to_string(list).map_err(|e| BatchError::Input {
+                path: list.to_path_buf(),
+                msg: format!("cannot read the list of trials: {e}"),
+            })?;
+            let base = list.parent().unwrap_or(Path::new(""));
+            let before = out.len();
+            for line in text.lines() {
+                let l = line.trim();
+                if l.is_empty() || l.starts_with('#') {
+                    continue;
+                }
+                let p = Path::new(l);
+                out.push(if p.is_absolute() {
+                    p.to_path_buf()
+                } else {
+                    base.join(p)
+                });
+            }
+            if out.len() == before {
+                return Err(BatchError::Input {
+                    path: list.to_path_buf(),
+                    msg: "the list names no trial (one path per line; # starts a comment)".into(),
+                });
+            }
+        } else if arg.is_dir() {
+            let mut found = Vec::new();
+            walk(arg, &mut found).map_err(|e| BatchError::Input {
+                path: arg.clone(),
+                msg: format!("cannot search the folder: {e}"),
+            })?;
+            if found.is_empty() {
+                return Err(BatchError::Input {
+                    path: arg.clone(),
+                    msg: "the folder holds no .c3d or .trc file (searched recursively)".into(),
+                });
+            }
+            found.sort();
+            out.extend(found);
+        } else {
+            out.push(arg.clone());
+        }
+    }
+    Ok(out)
+}
+
+fn walk(dir: &Path, found: &mut Vec<PathBuf>) -> std::io::Result<()> {
+    for entry in std::fs::read_dir(dir)? {
+        let entry = entry?;
+        let ty = entry.file_type()?;
+        let p = entry.path();
+        if ty.is_dir() {
+            walk(&p, found)?;
+        } else if linkfit_io::is_trial_file(&p) && !is_known_output(&p) {
+            found.push(p);
+        }
+    }
+    Ok(())
+}
+
+/// Whether `p` is named like one of linkfit's own outputs (`joint_centres.trc`...): such files
+/// are results of an earlier fit, not trials, and a folder search skips them.
+fn is_known_output(p: &Path) -> bool {
+    p.file_name()
+        .and_then(|n| n.to_str())
+        .is_some_and(|n| KNOWN_OUTPUTS.contains(&n))
+}
+
+/// The output folder of every trial under `out_dir`: the file's stem, then `-2`, `-3`... for
+/// later trials whose stem (compared without case) is already taken.
+pub fn output_folders(inputs: &[PathBuf], out_dir: &Path) -> Vec<PathBuf> {
+    let mut taken: HashMap<String, usize> = HashMap::new();
+    let mut used: std::collections::HashSet<String> = std::collections::HashSet::new();
+    inputs
+        .iter()
+        .map(|p| {
+            let stem = p
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .filter(|s| !s.is_empty() && s != "." && s != "..")
+                .unwrap_or_else(|| "trial".into());
+            let key = stem.to_lowercase();
+            let n = taken.entry(key.clone()).or_insert(0);
+            let mut name = stem.clone();
+            loop {
+                *n += 1;
+                if *n > 1 {
+                    name = format!("{stem}-{n}");
+                }
+                // `a-2.c3d` given beside two `a.c3d`: skip names already handed out.
+                if used.insert(name.to_lowercase()) {
+                    break;
+                }
+            }
+            out_dir.join(name)
+        })
+        .collect()
+}
+
+/// `p` made absolute and free of `.` and `..`, following symbolic links as far as the path
+/// exists.
+fn resolved(p: &Path) -> PathBuf {
+    let abs = std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
+    // `.` and `..` lexically first, then the longest existing prefix canonicalised (symbolic
+    // links), and the rest appended.
+    let mut lexical = PathBuf::new();
+    for c in abs.components() {
+        match c {
+            Component::ParentDir => {
+                lexical.pop();
+            }
+            Component::CurDir => {}
+            other => lexical.push(other),
+        }
+    }
+    let abs = lexical;
+    let mut existing = abs.clone();
+    let mut rest = Vec::new();
+    while !existing.exists() {
+        match (existing.file_name(), existing.parent()) {
+            (Some(name), Some(parent)) => {
+                rest.push(name.to_os_string());
+                existing = parent.to_path_buf();
+            }
+            _ => break,
+        }
+    }
+    let mut out = existing.canonicalize().unwrap_or(existing);
+    for c in rest.into_iter().rev() {
+        out.push(c);
+    }
+    out
+}
+
+/// Checks that `out_dir` is safe for a run over `inputs` and clears an earlier run's outputs, or says why it is unsafe:
+/// - it may not be one of the inputs, nor contain one (inputs are never written over or
+///   removed);
+/// - it may not be an existing file;
+/// - when it already holds anything: without `force`, an error that lists some of what it holds
+///   and says to use `--force` or another folder; with `force`, linkfit's own outputs of an
+///   earlier run are removed ([`KNOWN_OUTPUTS`] and `batch.json` in it, and the same files in
+///   its sub-folders, which are removed when that empties them); anything else is left.
+///
+/// Does not create the folder (the writers do). Returns the paths removed.
+pub fn prepare_output(
+    out_dir: &Path,
+    inputs: &[PathBuf],
+    force: bool,
+) -> Result<Vec<PathBuf>, BatchError> {
+    let unsafe_out = |msg: String| BatchError::Output {
+        path: out_dir.to_path_buf(),
+        msg,
+    };
+    let out_abs = resolved(out_dir);
+    for input in inputs {
+        let in_abs = resolved(input);
+        if in_abs == out_abs {
+            return Err(unsafe_out(
+                "the output folder is the input file; give --out a folder of its own".into(),
+            ));
+        }
+        if in_abs.starts_with(&out_abs) {
+            return Err(unsafe_out(format!(
+                "the output folder contains the input {}; give --out a folder outside the \
+                 inputs (inputs are never written into)",
+                input.display()
+            )));
+        }
+    }
+    if out_dir.exists() && !out_dir.is_dir() {
+        return Err(unsafe_out(
+            "exists and is a file, not a folder; give --out a folder".into(),
+        ));
+    }
+    let mut removed = Vec::new();
+    if out_dir.is_dir() {
+        let entries = list_dir(out_dir)?;
+        if !entries.is_empty() {
+            if !force {
+                let mut names: Vec<String> = entries
+                    .iter()
+                    .take(5)
+                    .map(|p| p.file_name().unwrap_or_default().to_string_lossy().into())
+                    .collect();
+                if entries.len() > 5 {
+                    names.push(format!("and {} more", entries.len() - 5));
+                }
+                return Err(unsafe_out(format!(
+                    "the output folder is not empty ({}); a new run's files would mix with \
+                     these. Use --force to replace linkfit's earlier outputs there, or choose \
+                     another folder",
+                    names.join(", ")
+                )));
+            }
+            remove_known_outputs(out_dir, true, &mut removed)?;
+        }
+    }
+    Ok(removed)
+}
+
+fn list_dir(dir: &Path) -> Result<Vec<PathBuf>, Error> {
+    let rd = std::fs::read_dir(dir).map_err(|e| Error::new(dir, ErrorKind::Os(e)))?;
+    let mut v = Vec::new();
+    for e in rd {
+        v.push(e.map_err(|e| Error::new(dir, ErrorKind::Os(e)))?.path());
+    }
+    v.sort();
+    Ok(v)
+}
+
+fn remove_known_outputs(dir: &Path, top: bool, removed: &mut Vec<PathBuf>) -> Result<(), Error> {
+    for p in list_dir(dir)? {
+        let name = p.file_name().unwrap_or_default().to_string_lossy();
+        let meta = std::fs::symlink_metadata(&p).map_err(|e| Error::new(&p, ErrorKind::Os(e)))?;
+        if meta.is_dir() {
+            if top {
+                remove_known_outputs(&p, false, removed)?;
+                // A trial folder emptied of linkfit's files goes too; one holding other
+                // files stays.
+                if list_dir(&p)?.is_empty() {
+                    std::fs::remove_dir(&p).map_err(|e| Error::new(&p, ErrorKind::Os(e)))?;
+                    removed.push(p);
+                }
+            }
+        } else if KNOWN_OUTPUTS.contains(&name.as_ref()) || (top && name == SUMMARY_FILE) {
+            std::fs::remove_file(&p).map_err(|e| Error::new(&p, ErrorKind::Os(e)))?;
+            removed.push(p);
+        }
+    }
+    Ok(())
+}
+
+/// Reads, relabels, fits and writes one trial into `out` (created). Returns the fit and the
+/// paths written; the error message names the file and what is wrong.
+pub fn fit_one(
+    input: &Path,
+    model: &Model,
+    opts: &BatchOptions,
+    out: &Path,
+) -> Result<(Fit, Vec<PathBuf>), String> {
+    let trial = crate::pipeline::read_named(input).map_err(|e| e.to_string())?;
+    let req = FitRequest {
+        trial: input.display().to_string(),
+        ..opts.request.clone()
+    };
+    let fitted = crate::pipeline::run_trial(
+        &req,
+        model.clone(),
+        opts.map.as_ref(),
+        trial,
+        opts.static_trial.clone(),
+    )
+    .map_err(|e| e.to_string())?;
+    let written = crate::pipeline::write_outputs(out, &fitted)
+        .map_err(|e| format!("writing the fit of {}: {e}", input.display()))?;
+    Ok((fitted.fit, written))
+}
+
+/// Fits every trial of `inputs` with `model`, each into its folder of [`output_folders`] under
+/// `out_dir`, in parallel on the current rayon pool; calls `progress` after each trial (from
+/// the worker thread, in completion order); writes `out_dir/batch.json`. The output folder
+/// must have been made ready with [`prepare_output`].
+///
+/// Fails only when `batch.json` cannot be written; a failed trial is recorded in the summary.
+pub fn fit_batch<P>(
+    inputs: &[PathBuf],
+    model: &Model,
+    opts: &BatchOptions,
+    out_dir: &Path,
+    progress: P,
+) -> Result<BatchSummary, BatchError>
+where
+    P: Fn(&TrialResult) + Sync,
+{
+    let t0 = Instant::now();
+    let folders = output_folders(inputs, out_dir);
+    let trials: Vec<TrialResult> = inputs
+        .par_iter()
+        .zip(folders.par_iter())
+        .map(|(input, out)| {
+            let t = Instant::now();
+            let r = fit_one(input, model, opts, out);
+            let result = TrialResult {
+                input: input.clone(),
+                output: out.clone(),
+                status: if r.is_ok() { "ok" } else { "failed" },
+                frames: r.as_ref().map_or(0, |(f, _)| f.n_frames),
+                error: r.err(),
+                seconds: t.elapsed().as_secs_f64(),
+            };
+            progress(&result);
+            result
+        })
+        .collect();
+    let ok = trials.iter().filter(|t| t.is_ok()).count();
+    let summary = BatchSummary {
+        model: model.name.clone(),
+        ok,
+        failed: trials.len() - ok,
+        seconds: t0.elapsed().as_secs_f64(),
+        trials,
+    };
+    std::fs::create_dir_all(out_dir).map_err(|e| Error::new(out_dir, ErrorKind::Os(e)))?;
+    let path = out_dir.join(SUMMARY_FILE);
+    let json = serde_json::to_vec_pretty(&summary)
+        .map_err(|e| Error::new(&path, ErrorKind::Unwritable(e.to_string())))?;
+    linkfit_io::atomic::write_bytes_atomic(&path, &json)?;
+    Ok(summary)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shared_stems_get_numbered_folders_without_case_clashes() {
+        let inputs: Vec<PathBuf> = [
+            "a/walk.c3d",
+            "b/walk.c3d",
+            "c/WALK.trc",
+            "d/walk-2.c3d",
+            "run.trc",
+        ]
+        .iter()
+        .map(PathBuf::from)
+        .collect();
+        let got = output_folders(&inputs, Path::new("out"));
+        let names: Vec<String> = got
+            .iter()
+            .map(|p| p.strip_prefix("out").unwrap().display().to_string())
+            .collect();
+        assert_eq!(names, ["walk", "walk-2", "WALK-3", "walk-2-2", "run"]);
+    }
+
+    #[test]
+    fn resolved_paths_drop_dot_dot_beyond_what_exists() {
+        let base = std::env::temp_dir();
+        let p = base.join("linkfit-no-such-dir/x/../y");
+        assert_eq!(
+            resolved(&p),
+            resolved(&base).join("linkfit-no-such-dir").join("y")
+        );
+    }
+}

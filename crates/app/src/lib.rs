@@ -1,0 +1,9 @@
+//! # linkfit-app — one trial end to end, and many
+//!
+//! The fifth layer of linkfit: [`pipeline`] reads one trial, renames its labels, calibrates,
+//! conditions, fits and expresses it in anatomical frames, and writes its output folder;
+//! [`batch`] does it for many trials in parallel. The front ends (the command line, Python) call
+//! these.
+
+pub mod batch;
+pub mod pipeline;

@@ -1,0 +1,226 @@
+//! One trial end to end: read it, rename its labels to the model's, calibrate landmarks from a
+//! static trial, condition the markers (gaps, filling, filtering), fit (Steps 1–2, chain, v-markers) and express the result in anatomical frames
+//! (Step 3).
+//!
+//! This is what `linkfit fit` does for one trial, and what `linkfit report`, `linkfit export`
+//! and batch fits redo from the [`FitRequest`] that an output folder records in its
+//! `summary.json` (key `input`). Every stage is still callable on its own (see
+//! [`linkfit_core::estimate`]); this module only chains them and keeps what each one said.
+
+use std::path::{Path, PathBuf};
+
+use linkfit_core::condition::{ConditionError, ConditionOptions};
+use linkfit_core::estimate::{
+    AnatomyError, AnatomyOptions, CalibrationError, CalibrationOptions, FitError, FitOptions,
+    Sequence,
+};
+use linkfit_data::model::{labels::LabelMap, Model, ModelError};
+use linkfit_data::trial::Trial;
+use linkfit_io::{c3d::Parameters, Recording};
+
+pub use linkfit_core::Fitted;
+pub use linkfit_data::{AngleSequence, FitRequest};
+
+/// A fitted trial ([`Fitted`], which it dereferences to) with what is particular to its file's
+/// format: the C3D parameter section, which `fit.c3d` preserves.
+#[derive(Debug, Clone)]
+pub struct FittedTrial {
+    /// The fitted trial.
+    pub fitted: Fitted,
+    /// The trial file's C3D parameter section, when it was a C3D file.
+    pub c3d_parameters: Option<Parameters>,
+}
+
+impl std::ops::Deref for FittedTrial {
+    type Target = Fitted;
+    fn deref(&self) -> &Fitted {
+        &self.fitted
+    }
+}
+
+/// Why one trial could not be fitted. Each variant's message names the file, and where it
+/// applies the segment, joint, marker or frame.
+#[derive(Debug, thiserror::Error)]
+pub enum PipelineError {
+    /// Reading the trial or the static trial.
+    #[error(transparent)]
+    Io(#[from] linkfit_io::Error),
+    /// Loading the model or the label map, or renaming the labels.
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    /// Gap filling or filtering.
+    #[error("conditioning {source_name}: {error}")]
+    Condition {
+        /// The trial.
+        source_name: String,
+        /// What is wrong (e.g. a cut-off at or above the Nyquist frequency).
+        error: ConditionError,
+    },
+    /// Static calibration.
+    #[error(transparent)]
+    Calibration(#[from] CalibrationError),
+    /// Steps 1–2.
+    #[error(transparent)]
+    Fit(#[from] FitError),
+    /// Step 3.
+    #[error(transparent)]
+    Anatomy(#[from] AnatomyError),
+}
+
+/// Reads the trial `path` and names it as its source, with messages that say what to do: a
+/// missing file ("check the path"), a file that is not a trial (by extension), a damaged file
+/// ("export it again").
+pub fn read_named(path: &Path) -> Result<Trial, linkfit_io::Error> {
+    read_recording(path).map(|r| r.trial)
+}
+
+/// [`read_named`], keeping the format's detail (the C3D parameter section).
+pub fn read_recording(path: &Path) -> Result<Recording, linkfit_io::Error> {
+    use linkfit_io::{Error, ErrorKind};
+    if !path.exists() {
+        let msg = "no such file (check the path; a trial is a .c3d or .trc file)";
+        let e = std::io::Error::new(std::io::ErrorKind::NotFound, msg);
+        return Err(Error::new(path, ErrorKind::Os(e)));
+    }
+    if !linkfit_io::is_trial_file(path) {
+        return Err(Error::new(path, ErrorKind::NotATrial));
+    }
+    let mut rec = linkfit_io::read(path).map_err(|e| match e.kind {
+        ErrorKind::Malformed(m) => Error::malformed(
+            e.path,
+            format!(
+                "{m} (the file is damaged or cut short: export it again from the capture software)"
+            ),
+        ),
+        _ => e,
+    })?;
+    if rec.trial.source.is_empty() {
+        rec.trial.source = path.display().to_string();
+    }
+    Ok(rec)
+}
+
+/// Fits one trial as `req` says.
+pub fn run(req: &FitRequest) -> Result<FittedTrial, PipelineError> {
+    let model = linkfit_data::model::load(&req.model)?;
+    let map = req
+        .map
+        .as_deref()
+        .map(|m| LabelMap::load(Path::new(m)))
+        .transpose()?;
+    let rec = read_recording(Path::new(&req.trial))?;
+    let static_trial = req
+        .static_trial
+        .as_deref()
+        .map(|s| read_named(Path::new(s)))
+        .transpose()?;
+    let fitted = run_trial(req, model, map.as_ref(), rec.trial, static_trial)?;
+    Ok(FittedTrial {
+        fitted,
+        c3d_parameters: rec.c3d,
+    })
+}
+
+/// Fits an already-read trial (and static trial) with an already-loaded model: the part of
+/// [`run`] after I/O, for callers that hold the data in memory.
+pub fn run_trial(
+    req: &FitRequest,
+    model: Model,
+    map: Option<&LabelMap>,
+    mut trial: Trial,
+    static_trial: Option<Trial>,
+) -> Result<Fitted, PipelineError> {
+    let mut notes = Vec::new();
+    linkfit_data::model::labels::apply(&mut trial, &model, map)?;
+    // Gap detection always; exact (0, 0, 0) samples are occlusions in some exporters' files,
+    // never data; filling and filtering when asked.
+    let copts = ConditionOptions {
+        fill_gaps_max_frames: req.fill_gaps,
+        lowpass_hz: req.lowpass_hz,
+        zeros_as_missing: true,
+        ..ConditionOptions::default()
+    };
+    let conditioning = linkfit_core::condition::condition(&mut trial, &copts).map_err(|error| {
+        PipelineError::Condition {
+            source_name: trial.source.clone(),
+            error,
+        }
+    })?;
+    if let Some(mut st) = static_trial {
+        linkfit_data::model::labels::apply(&mut st, &model, map)?;
+        let zeros = ConditionOptions {
+            zeros_as_missing: true,
+            ..ConditionOptions::default()
+        };
+        linkfit_core::condition::condition(&mut st, &zeros).map_err(|error| {
+            PipelineError::Condition {
+                source_name: st.source.clone(),
+                error,
+            }
+        })?;
+        let cal = linkfit_core::estimate::calibrate(&st, &model)?;
+        let mut copts = CalibrationOptions::default();
+        if let Some(t) = req.cluster_tolerance_m {
+            copts.max_distance_change_m = t;
+            copts.max_marker_residual_m = t;
+        }
+        let rec = cal.reconstruct(&mut trial, &copts)?;
+        for l in &rec.landmarks {
+            notes.push(format!(
+                "landmark {} ({}): reconstructed in {} of {} frames",
+                l.name,
+                l.segment,
+                l.frames,
+                trial.n_frames()
+            ));
+        }
+    }
+    let opts = FitOptions {
+        frames: req.frames,
+        ..FitOptions::default()
+    };
+    let fit = linkfit_core::estimate::fit(&trial, &model, &opts)?;
+    let kinematics = if model.has_anatomical_frames() || req.angles == AngleSequence::Isb {
+        let opts = AnatomyOptions {
+            sequence: match req.angles {
+                AngleSequence::Xyz => Sequence::Xyz,
+                AngleSequence::Isb => Sequence::Zxy,
+            },
+            tentative: req.tentative,
+            ..AnatomyOptions::default()
+        };
+        let kin = linkfit_core::estimate::anatomical_kinematics(&trial, &model, &fit, &opts)?;
+        for r in &kin.regressions {
+            notes.push(format!(
+                "joint {}: {:?} regression centre {:.1} mm from Step 2's",
+                r.joint,
+                r.method,
+                r.distance_m * 1e3
+            ));
+        }
+        Some(kin)
+    } else {
+        None
+    };
+    Ok(Fitted {
+        request: req.clone(),
+        trial,
+        model,
+        fit,
+        kinematics,
+        conditioning,
+        notes,
+    })
+}
+
+/// Writes the output folder of `f` into `dir` (see [`linkfit_products::output`]) and records the request
+/// (with absolute paths) under `input` in its `summary.json`. Returns the files written.
+pub fn write_outputs(dir: &Path, f: &Fitted) -> Result<Vec<PathBuf>, linkfit_io::Error> {
+    let extras = linkfit_products::output::Extras {
+        kinematics: f.kinematics.as_ref(),
+        conditioning: Some((&f.model, &f.conditioning)),
+    };
+    let written = linkfit_products::output::write_output(dir, &f.fit, extras)?;
+    linkfit_products::output::record_input(dir, &f.request.with_absolute_paths())?;
+    Ok(written)
+}

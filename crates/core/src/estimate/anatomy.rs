@@ -1,0 +1,458 @@
+//! Step 3: anatomical frames, a stage after [`fit`](super::fit()).
+//!
+//! Each segment with an anatomical frame in the model ([`AnatomicalFrameDef`]) gets a constant
+//! transform from its link frame (the tentative frame's axes `A'`, at the origin of Eq. 4–5) to
+//! its anatomical frame. The transform is computed once per trial: every named point of the
+//! definition — a marker or landmark, a midpoint, a joint centre — is expressed in the link frame
+//! and averaged over the frames where both exist; the origin, the first axis `unit(to − from)`,
+//! the second `orth(to − from)` and the third (right-handed) are then built from these mean
+//! local points. A joint centre of Step 2 is constant in both of its segments' link frames
+//! (`r_un`, `r_ln`), so it enters exactly; with `centre = "regression"` the regression's centre
+//! is used instead ([`super::regression`]). The anatomical pose in frame t is then
+//! `(O(t) + A(t) o_a, A(t) R_a)`.
+//!
+//! Joint angles ([`super::angles`]) are those of the anatomical frames, in the sequence of
+//! [`AnatomyOptions::sequence`]. A model without anatomical frames gives the same
+//! [`Kinematics`] over the link frames ([`FrameKind::Tentative`]).
+
+use nalgebra::{Matrix3, Vector3};
+
+use super::angles::{relative_angles, JointAngles};
+use super::euler::Sequence;
+use super::fit::Fit;
+use super::frames::{PointIdx, Pose, SegmentFrames};
+use super::regression::{hip_centre_from_points, pelvis_frame};
+use linkfit_data::model::{
+    AnatomicalFrameDef, AnatomicalPoint, Axis, AxisDef, Model, Point, RegressionMethod, Side,
+};
+use linkfit_data::trial::Trial;
+
+/// Options of [`anatomical_kinematics`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AnatomyOptions {
+    /// Euler sequence of the joint and segment angles (default x-y-z, the paper's).
+    pub sequence: Sequence,
+    /// A direction shorter than this (m) is degenerate (its two points coincide). Default 5 mm.
+    pub min_direction_m: f64,
+    /// A second direction within this angle (deg) of the first axis is degenerate. Default 5°.
+    pub min_angle_deg: f64,
+    /// Keep the link (tentative) frames even when the model has anatomical frames.
+    pub tentative: bool,
+}
+
+impl Default for AnatomyOptions {
+    fn default() -> Self {
+        AnatomyOptions {
+            sequence: Sequence::Xyz,
+            min_direction_m: 0.005,
+            min_angle_deg: 5.0,
+            tentative: false,
+        }
+    }
+}
+
+/// Which frames a [`Kinematics`] describes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FrameKind {
+    /// The anatomical frames of Step 3 (segments without a definition keep their link frame).
+    Anatomical,
+    /// The link frames (tentative axes, Eq. 4–5 origins).
+    Tentative,
+}
+
+/// Why Step 3 failed: each names the trial, the segment and the point or axis concerned.
+#[derive(Debug, thiserror::Error)]
+pub enum AnatomyError {
+    /// A point of an anatomical frame, or of a regression, never exists together with the
+    /// segment's link frame.
+    #[error("{source_name}: segment {segment}: {role} {point} is never available: {why}")]
+    PointUnavailable {
+        /// The trial's source.
+        source_name: String,
+        /// The segment.
+        segment: String,
+        /// `origin`, `first axis (from)`, `regression r_asis`...
+        role: String,
+        /// The point, as written in the model.
+        point: String,
+        /// Why (a marker absent from the trial, never present with the frame).
+        why: String,
+    },
+    /// An anatomical frame definition is degenerate on this trial.
+    #[error("{source_name}: segment {segment}: degenerate anatomical frame: {what}")]
+    Degenerate {
+        /// The trial's source.
+        source_name: String,
+        /// The segment.
+        segment: String,
+        /// What is degenerate, with numbers.
+        what: String,
+    },
+    /// The fit does not belong to the model (segment or joint counts differ).
+    #[error("{source_name}: the fit ({fit_model}) is not of model {model}")]
+    FitMismatch {
+        /// The trial's source.
+        source_name: String,
+        /// The fit's model.
+        fit_model: String,
+        /// The model given.
+        model: String,
+    },
+}
+
+/// A segment's anatomical frame and poses.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AnatomicalSegment {
+    /// Segment name.
+    pub name: String,
+    /// The anatomical frame in the link frame (origin `o_a` in m, posture `R_a`: columns are the
+    /// anatomical axes in link coordinates); `None` when the segment keeps its link frame.
+    pub transform: Option<Pose>,
+    /// Per frame, the anatomical pose (global, m), or the link pose without a transform.
+    pub poses: SegmentFrames,
+}
+
+/// A hip-centre regression and how far Step 2's centre lies from it.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct RegressionReport {
+    /// The joint.
+    pub joint: String,
+    /// The regression.
+    pub method: RegressionMethod,
+    /// Side.
+    pub side: Side,
+    /// Pelvic width (m).
+    pub pelvic_width_m: f64,
+    /// Pelvic depth (m).
+    pub pelvic_depth_m: f64,
+    /// The regression's centre in the pelvis link frame (m).
+    pub centre_parent_m: [f64; 3],
+    /// Step 2's centre `r_un` in the same frame (m).
+    pub fit_centre_parent_m: [f64; 3],
+    /// Their distance (m).
+    pub distance_m: f64,
+    /// Whether anatomical frames use the regression's centre.
+    pub used_for_frames: bool,
+}
+
+/// The kinematics of Step 3: frames, joint angles, regressions.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Kinematics {
+    /// Which frames the poses and angles are of.
+    pub frames: FrameKind,
+    /// The Euler sequence of the angles.
+    pub sequence: Sequence,
+    /// Segments, in the model's order.
+    pub segments: Vec<AnatomicalSegment>,
+    /// Joints, in the model's order.
+    pub joints: Vec<JointAngles>,
+    /// Hip-centre regressions of the model's joints.
+    pub regressions: Vec<RegressionReport>,
+}
+
+fn source_name(trial: &Trial) -> String {
+    if trial.source.is_empty() {
+        "<in-memory trial>".into()
+    } else {
+        trial.source.clone()
+    }
+}
+
+/// Evaluates named points per frame, globally (m).
+struct Points<'a> {
+    trial: &'a Trial,
+    model: &'a Model,
+    fit: &'a Fit,
+    /// Per joint, the regression's centre in the parent's link frame, when used for frames.
+    regression_local: Vec<Option<Vector3<f64>>>,
+}
+
+impl Points<'_> {
+    /// The point's trajectory (global, m), or why it cannot have one.
+    fn trajectory(&self, p: &AnatomicalPoint) -> Result<Vec<Option<Vector3<f64>>>, String> {
+        match p {
+            AnatomicalPoint::Joint(j) => {
+                let ji = self
+                    .model
+                    .joint_index(j)
+                    .ok_or_else(|| format!("joint {j} is not in the model"))?;
+                if let Some(r) = self.regression_local[ji] {
+                    let link = &self.fit.segments[self.model.joints[ji].parent].link;
+                    return Ok(link
+                        .poses
+                        .iter()
+                        .map(|p| p.map(|p| p.transform(&r)))
+                        .collect());
+                }
+                Ok(self.fit.joints[ji].centres.clone())
+            }
+            AnatomicalPoint::Marker(m) => self.marker_trajectory(&Point::Marker(m.clone())),
+            AnatomicalPoint::Mid(ms) => self.marker_trajectory(&Point::Mid(ms.clone())),
+        }
+    }
+
+    fn marker_trajectory(&self, point: &Point) -> Result<Vec<Option<Vector3<f64>>>, String> {
+        let idx = PointIdx::resolve(point, self.trial).map_err(|m| {
+            format!("marker {m} is not in the trial (a landmark worn only in a static trial is reconstructed with --static)")
+        })?;
+        let k = self.trial.markers.n_markers();
+        let raw = self.trial.markers.raw_metres();
+        Ok((0..self.trial.n_frames())
+            .map(|t| idx.eval(&raw[t * k..(t + 1) * k]).ok())
+            .collect())
+    }
+
+    /// The mean of the point in the link frame of segment `s` (m) and the frames used.
+    fn local_mean(&self, s: usize, p: &Point) -> Result<(Vector3<f64>, usize), String> {
+        let ap = match p {
+            Point::Marker(m) => AnatomicalPoint::Marker(m.clone()),
+            Point::Mid(ms) => AnatomicalPoint::Mid(ms.clone()),
+            Point::Joint(j) => AnatomicalPoint::Joint(j.clone()),
+        };
+        self.local_mean_of(s, &ap)
+    }
+
+    fn local_mean_of(
+        &self,
+        s: usize,
+        p: &AnatomicalPoint,
+    ) -> Result<(Vector3<f64>, usize), String> {
+        let traj = self.trajectory(p)?;
+        let link = &self.fit.segments[s].link;
+        let mut sum = Vector3::zeros();
+        let mut k = 0usize;
+        for (pose, x) in link.poses.iter().zip(&traj) {
+            if let (Some(pose), Some(x)) = (pose, x) {
+                sum += pose.local(x);
+                k += 1;
+            }
+        }
+        if k == 0 {
+            return Err("never present in a frame where the segment has a pose".into());
+        }
+        Ok((sum / k as f64, k))
+    }
+}
+
+/// A named point's mean position in a link frame (m), or the error naming it.
+type LocalPoint<'a> = dyn Fn(&str, &AnatomicalPoint) -> Result<Vector3<f64>, AnatomyError> + 'a;
+
+/// The anatomical frame of a definition from mean local points (m, link frame).
+fn build_frame(
+    def: &AnatomicalFrameDef,
+    local: &LocalPoint<'_>,
+    degenerate: &dyn Fn(String) -> AnatomyError,
+    opts: &AnatomyOptions,
+) -> Result<Pose, AnatomyError> {
+    let origin = local("origin", &def.origin)?;
+    let dir = |role: &str, d: &AxisDef| -> Result<Vector3<f64>, AnatomyError> {
+        let from = local(&format!("{role} axis (from)"), &d.from)?;
+        let to = local(&format!("{role} axis (to)"), &d.to)?;
+        let v = to - from;
+        if v.norm().is_nan() || v.norm() < opts.min_direction_m {
+            return Err(degenerate(format!(
+                "{role} axis {}: {} and {} are only {:.1} mm apart (need {:.1} mm)",
+                d.axis.as_str(),
+                d.from,
+                d.to,
+                v.norm() * 1e3,
+                opts.min_direction_m * 1e3
+            )));
+        }
+        Ok(v)
+    };
+    let v1 = dir("first", &def.first)?;
+    let e1 = v1.normalize();
+    let v2 = dir("second", &def.second)?;
+    let w = v2 - e1 * e1.dot(&v2);
+    let angle = (w.norm() / v2.norm()).clamp(0.0, 1.0).asin().to_degrees();
+    if angle.is_nan() || angle < opts.min_angle_deg {
+        return Err(degenerate(format!(
+            "second axis {} ({} -> {}) is only {angle:.2} deg from the first axis {} ({} -> {}); they must span a plane (at least {} deg apart)",
+            def.second.axis.as_str(),
+            def.second.from,
+            def.second.to,
+            def.first.axis.as_str(),
+            def.first.from,
+            def.first.to,
+            opts.min_angle_deg
+        )));
+    }
+    let e2 = w.normalize();
+    let (a1, a2) = (def.first.axis, def.second.axis);
+    let a3 = [Axis::X, Axis::Y, Axis::Z]
+        .into_iter()
+        .find(|a| *a != a1 && *a != a2)
+        .unwrap_or(Axis::X);
+    // (a1, a2, a3) cyclic (x y z, y z x, z x y): e3 = e1 × e2; otherwise e2 × e1.
+    let cyclic = (a1.index() + 1) % 3 == a2.index();
+    let e3 = if cyclic { e1.cross(&e2) } else { e2.cross(&e1) };
+    let mut cols = [Vector3::zeros(); 3];
+    cols[a1.index()] = e1;
+    cols[a2.index()] = e2;
+    cols[a3.index()] = e3;
+    Ok(Pose {
+        origin,
+        rotation: Matrix3::from_columns(&cols),
+    })
+}
+
+/// Step 3: anatomical frames of every segment that has a definition, their poses over the
+/// trial, the joint angles and the hip regressions. `trial` is the one `fit` was made from
+/// (after static calibration added its landmarks, if any).
+pub fn anatomical_kinematics(
+    trial: &Trial,
+    model: &Model,
+    fit: &Fit,
+    opts: &AnatomyOptions,
+) -> Result<Kinematics, AnatomyError> {
+    let src = source_name(trial);
+    if fit.segments.len() != model.segments.len()
+        || fit.joints.len() != model.joints.len()
+        || fit.n_frames != trial.n_frames()
+    {
+        return Err(AnatomyError::FitMismatch {
+            source_name: src,
+            fit_model: fit.model.clone(),
+            model: model.name.clone(),
+        });
+    }
+    let mut points = Points {
+        trial,
+        model,
+        fit,
+        regression_local: vec![None; model.joints.len()],
+    };
+    // Regressions first: a frame may use their centres.
+    let mut regressions = Vec::new();
+    for (ji, j) in model.joints.iter().enumerate() {
+        let Some(r) = &j.regression else { continue };
+        let pelvis = &model.segments[j.parent].name;
+        let unavailable = |role: &str, p: &Point, why: String| AnatomyError::PointUnavailable {
+            source_name: src.clone(),
+            segment: pelvis.clone(),
+            role: format!("joint {} regression {role}", j.name),
+            point: p.to_string(),
+            why,
+        };
+        let get = |role: &str, p: &Point| {
+            points
+                .local_mean(j.parent, p)
+                .map(|(v, _)| v)
+                .map_err(|why| unavailable(role, p, why))
+        };
+        let ra = get("r_asis", &r.r_asis)?;
+        let la = get("l_asis", &r.l_asis)?;
+        let ps = match &r.psis {
+            Some(p) => get("psis", p)?,
+            None => {
+                return Err(AnatomyError::Degenerate {
+                    source_name: src.clone(),
+                    segment: pelvis.clone(),
+                    what: format!("joint {}: the regression needs a psis point", j.name),
+                })
+            }
+        };
+        let Some((c, pw, pd)) = hip_centre_from_points(r.method, j.side, &ra, &la, &ps) else {
+            return Err(AnatomyError::Degenerate {
+                source_name: src.clone(),
+                segment: pelvis.clone(),
+                what: format!(
+                    "joint {} regression: the ASIS coincide or the PSIS point is on the inter-ASIS line (pelvis frame undefined)",
+                    j.name
+                ),
+            });
+        };
+        debug_assert!(pelvis_frame(&ra, &la, &ps).is_some());
+        let fitted = fit.joints[ji].solution.r_parent;
+        if r.use_for_frames {
+            points.regression_local[ji] = Some(c);
+        }
+        regressions.push(RegressionReport {
+            joint: j.name.clone(),
+            method: r.method,
+            side: j.side,
+            pelvic_width_m: pw,
+            pelvic_depth_m: pd,
+            centre_parent_m: [c.x, c.y, c.z],
+            fit_centre_parent_m: [fitted.x, fitted.y, fitted.z],
+            distance_m: (c - fitted).norm(),
+            used_for_frames: r.use_for_frames,
+        });
+    }
+
+    let anatomical = model.has_anatomical_frames() && !opts.tentative;
+    let mut segments = Vec::with_capacity(model.segments.len());
+    for (si, (seg, sf)) in model.segments.iter().zip(&fit.segments).enumerate() {
+        let transform = match (&seg.anatomical, anatomical) {
+            (Some(def), true) => {
+                let local = |role: &str, p: &AnatomicalPoint| {
+                    points.local_mean_of(si, p).map(|(v, _)| v).map_err(|why| {
+                        AnatomyError::PointUnavailable {
+                            source_name: src.clone(),
+                            segment: seg.name.clone(),
+                            role: role.to_string(),
+                            point: p.to_string(),
+                            why,
+                        }
+                    })
+                };
+                let degenerate = |what: String| AnatomyError::Degenerate {
+                    source_name: src.clone(),
+                    segment: seg.name.clone(),
+                    what,
+                };
+                Some(build_frame(def, &local, &degenerate, opts)?)
+            }
+            _ => None,
+        };
+        let poses = match &transform {
+            None => sf.link.clone(),
+            Some(tr) => SegmentFrames {
+                poses: sf
+                    .link
+                    .poses
+                    .iter()
+                    .map(|p| {
+                        p.map(|p| Pose {
+                            origin: p.transform(&tr.origin),
+                            rotation: p.rotation * tr.rotation,
+                        })
+                    })
+                    .collect(),
+                missing: sf.link.missing.clone(),
+            },
+        };
+        segments.push(AnatomicalSegment {
+            name: seg.name.clone(),
+            transform,
+            poses,
+        });
+    }
+    let joints = model
+        .joints
+        .iter()
+        .map(|j| JointAngles {
+            name: j.name.clone(),
+            kind: j.kind,
+            side: j.side,
+            euler: relative_angles(
+                &segments[j.parent].poses,
+                &segments[j.child].poses,
+                opts.sequence,
+            ),
+        })
+        .collect();
+    Ok(Kinematics {
+        frames: if anatomical {
+            FrameKind::Anatomical
+        } else {
+            FrameKind::Tentative
+        },
+        sequence: opts.sequence,
+        segments,
+        joints,
+        regressions,
+    })
+}

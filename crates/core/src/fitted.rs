@@ -1,0 +1,27 @@
+//! A fitted trial: the trial as fitted, its model, what Steps 1–3 found and what the stages
+//! said on the way. The products layer (output folder, report, exports) takes it.
+
+use linkfit_data::{FitRequest, Model, Trial};
+
+use crate::condition::ConditionReport;
+use crate::estimate::{Fit, Kinematics};
+
+/// A fitted trial and what the stages said on the way.
+#[derive(Debug, Clone)]
+pub struct Fitted {
+    /// The request that made it.
+    pub request: FitRequest,
+    /// The trial, labels renamed to the model's, landmarks reconstructed when calibrated.
+    pub trial: Trial,
+    /// The model.
+    pub model: Model,
+    /// Steps 1–2, chain, v-markers.
+    pub fit: Fit,
+    /// Step 3 (anatomical frames, clinical angles), when the model defines anatomical frames or
+    /// the ISB sequence was asked for.
+    pub kinematics: Option<Kinematics>,
+    /// Gaps found, filled and filtered, and samples at exactly (0, 0, 0) taken as missing.
+    pub conditioning: ConditionReport,
+    /// Lines for the user: what calibration reconstructed, regression distances.
+    pub notes: Vec<String>,
+}

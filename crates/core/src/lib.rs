@@ -1,0 +1,16 @@
+//! # linkfit-core — the estimation core
+//!
+//! The third layer of linkfit: everything that computes, and nothing that reads or writes a
+//! file. [`condition`] fills gaps and filters a [`Trial`](linkfit_data::Trial); [`estimate`]
+//! carries out the paper's method (Step 1 tentative frames, Step 2 joint vectors, the connected
+//! chain, v-markers, Step 3 anatomical frames and joint angles); [`skin`] measures how marker
+//! slip moves the posture; [`simulate`] makes trials with known answers. [`Fitted`] bundles a
+//! fitted trial for the products layer.
+
+pub mod condition;
+pub mod estimate;
+mod fitted;
+pub mod simulate;
+pub mod skin;
+
+pub use fitted::Fitted;

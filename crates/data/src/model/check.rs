@@ -1,0 +1,751 @@
+//! Checking models: the structure of a model file (a tree, markers where they belong, joints
+//! that match the tree), and the conditioning of each triad on a trial's markers.
+//!
+//! The structural check runs when a model is loaded ([`crate::model::file::from_toml_str`]); its
+//! errors name the file, the line, and the segment, joint or marker. The conditioning check
+//! ([`triad_conditions`]) needs marker positions and runs on a trial: a triad whose triangle is
+//! nearly equilateral (incenter close to centroid, so that the tentative x' axis is the direction
+//! between two points millimetres apart) or nearly flat (normal z' ill-defined) turns marker noise
+//! into large posture errors, and the check says so with numbers.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use toml::Spanned;
+
+use super::file::{
+    line_col, parse_anatomical_point, parse_point, parse_triad_point, valid_marker_name,
+    AnatomicalFile, AxisFile, JointFile, ModelFile,
+};
+use super::{
+    AnatomicalFrameDef, AnatomicalPoint, Axis, AxisDef, FrameMethod, HipRegression, Joint,
+    JointKind, Model, ModelError, Point, RegressionMethod, Segment, Side,
+};
+
+/// Builds a [`Model`] from a parsed file, checking everything (see [`crate::model::file`]).
+pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model, ModelError> {
+    let model_name = file.name.get_ref().trim().to_string();
+    let err = |span: Option<std::ops::Range<usize>>, msg: String| ModelError::InvalidFile {
+        path: origin.to_path_buf(),
+        model: model_name.clone(),
+        line: span.map(|s| line_col(text, s.start).0),
+        msg,
+    };
+    let line_of = |span: std::ops::Range<usize>| line_col(text, span.start).0;
+
+    if model_name.is_empty() {
+        return Err(err(
+            Some(file.name.span()),
+            "the model's name is empty".into(),
+        ));
+    }
+    if file.segments.is_empty() {
+        return Err(err(None, "no segments (add [[segment]] tables)".into()));
+    }
+
+    // Segment names.
+    let mut index: HashMap<&str, usize> = HashMap::new();
+    for (i, s) in file.segments.iter().enumerate() {
+        let name = s.name.get_ref().as_str();
+        if !valid_marker_name(name) {
+            return Err(err(
+                Some(s.name.span()),
+                format!("segment name {name:?} is empty, has surrounding spaces, or contains `(`, `)` or `,`"),
+            ));
+        }
+        if let Some(&j) = index.get(name) {
+            return Err(err(
+                Some(s.name.span()),
+                format!(
+                    "segment {name:?} is defined twice (lines {} and {})",
+                    line_of(file.segments[j].name.span()),
+                    line_of(s.name.span())
+                ),
+            ));
+        }
+        index.insert(name, i);
+    }
+    let all_segments = || {
+        file.segments
+            .iter()
+            .map(|s| s.name.get_ref().as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+
+    // Markers: valid, unique within the segment, on one segment only.
+    let mut marker_home: HashMap<&str, usize> = HashMap::new();
+    for (i, s) in file.segments.iter().enumerate() {
+        let seg = s.name.get_ref();
+        for (k, m) in s.markers.get_ref().iter().enumerate() {
+            if !valid_marker_name(m) {
+                return Err(err(
+                    Some(s.markers.span()),
+                    format!("segment {seg}: marker name {m:?} is empty, has surrounding spaces, or contains `(`, `)` or `,`"),
+                ));
+            }
+            if s.markers.get_ref()[..k].contains(m) {
+                return Err(err(
+                    Some(s.markers.span()),
+                    format!("segment {seg}: marker {m:?} is listed twice"),
+                ));
+            }
+            if let Some(&j) = marker_home.get(m.as_str()) {
+                return Err(err(
+                    Some(s.markers.span()),
+                    format!(
+                        "marker {m:?} is on two segments, {} and {seg} (a marker moves with one segment only)",
+                        file.segments[j].name.get_ref()
+                    ),
+                ));
+            }
+            marker_home.insert(m, i);
+        }
+    }
+
+    // Landmarks: valid, unique, on one segment only, never also a marker.
+    let mut point_home: HashMap<&str, usize> = marker_home.clone();
+    for (i, s) in file.segments.iter().enumerate() {
+        let seg = s.name.get_ref();
+        let Some(lm) = &s.landmarks else { continue };
+        for m in lm.get_ref() {
+            if !valid_marker_name(m) {
+                return Err(err(
+                    Some(lm.span()),
+                    format!("segment {seg}: landmark name {m:?} is empty, has surrounding spaces, or contains `(`, `)` or `,`"),
+                ));
+            }
+            if let Some(&j) = point_home.get(m.as_str()) {
+                return Err(err(
+                    Some(lm.span()),
+                    format!(
+                        "segment {seg}: landmark {m:?} is already a marker or landmark of segment {} (a name is one point)",
+                        file.segments[j].name.get_ref()
+                    ),
+                ));
+            }
+            point_home.insert(m, i);
+        }
+    }
+
+    // Frames.
+    let mut frames = Vec::with_capacity(file.segments.len());
+    for s in &file.segments {
+        let seg = s.name.get_ref();
+        let markers = s.markers.get_ref();
+        let frame = parse_frame(s.frame.get_ref())
+            .map_err(|m| err(Some(s.frame.span()), format!("segment {seg}: {m}")))?;
+        match &frame {
+            FrameMethod::Cluster => {
+                if markers.len() < 3 {
+                    return Err(err(
+                        Some(s.markers.span()),
+                        format!(
+                            "segment {seg}: a cluster frame needs at least three markers, it has {}",
+                            markers.len()
+                        ),
+                    ));
+                }
+            }
+            FrameMethod::Triad(points) => {
+                for p in points {
+                    for m in p.markers() {
+                        if !markers.iter().any(|x| x == m) {
+                            let elsewhere = marker_home
+                                .get(m)
+                                .map(|&j| {
+                                    format!(
+                                        " (it is on segment {})",
+                                        file.segments[j].name.get_ref()
+                                    )
+                                })
+                                .unwrap_or_default();
+                            return Err(err(
+                                Some(s.frame.span()),
+                                format!(
+                                    "segment {seg}: triad point {p} names {m:?}, which is not a marker of {seg}{elsewhere}; its markers: {}",
+                                    markers.join(", ")
+                                ),
+                            ));
+                        }
+                    }
+                }
+                for a in 0..3 {
+                    for b in a + 1..3 {
+                        if same_point(&points[a], &points[b]) {
+                            return Err(err(
+                                Some(s.frame.span()),
+                                format!(
+                                    "segment {seg}: triad points {} and {} are the same point; a triad needs three different points",
+                                    points[a], points[b]
+                                ),
+                            ));
+                        }
+                    }
+                }
+            }
+        }
+        frames.push(frame);
+    }
+
+    // Parents: known, one root, no cycle.
+    let mut parent: Vec<Option<usize>> = Vec::with_capacity(file.segments.len());
+    for s in &file.segments {
+        let seg = s.name.get_ref();
+        match &s.parent {
+            None => parent.push(None),
+            Some(p) => {
+                let pn = p.get_ref().as_str();
+                match index.get(pn) {
+                    Some(&j) => parent.push(Some(j)),
+                    None => {
+                        return Err(err(
+                            Some(p.span()),
+                            format!(
+                                "segment {seg}: parent {pn:?} is not a segment of the model (segments: {})",
+                                all_segments()
+                            ),
+                        ))
+                    }
+                }
+            }
+        }
+    }
+    for (i, s) in file.segments.iter().enumerate() {
+        if let Some(cycle) = cycle_from(i, &parent) {
+            let names: Vec<&str> = cycle
+                .iter()
+                .map(|&k| file.segments[k].name.get_ref().as_str())
+                .collect();
+            return Err(err(
+                s.parent.as_ref().map(|p| p.span()),
+                format!(
+                    "the segments' parents make a cycle: {} (each segment's parent is the next)",
+                    names.join(" -> ")
+                ),
+            ));
+        }
+    }
+    let roots: Vec<usize> = (0..parent.len()).filter(|&i| parent[i].is_none()).collect();
+    if roots.len() != 1 {
+        // With no cycle, there is always at least one root.
+        let names: Vec<&str> = roots
+            .iter()
+            .map(|&k| file.segments[k].name.get_ref().as_str())
+            .collect();
+        return Err(err(
+            Some(file.segments[roots[1]].name.span()),
+            format!(
+                "{} segments have no parent ({}); a model is one tree with exactly one root",
+                roots.len(),
+                names.join(", ")
+            ),
+        ));
+    }
+
+    // Joints.
+    let mut joint_of_child: Vec<Option<usize>> = vec![None; file.segments.len()];
+    let mut joint_names: HashMap<&str, usize> = HashMap::new();
+    let mut priors: Vec<Option<Point>> = Vec::with_capacity(file.joints.len());
+    let mut extras: Vec<JointExtras> = Vec::with_capacity(file.joints.len());
+    for (k, j) in file.joints.iter().enumerate() {
+        let name = j.name.get_ref().as_str();
+        if name.trim().is_empty() || name.trim() != name {
+            return Err(err(
+                Some(j.name.span()),
+                format!("joint name {name:?} is empty or has surrounding spaces"),
+            ));
+        }
+        if let Some(&o) = joint_names.get(name) {
+            return Err(err(
+                Some(j.name.span()),
+                format!(
+                    "joint {name:?} is defined twice (lines {} and {})",
+                    line_of(file.joints[o].name.span()),
+                    line_of(j.name.span())
+                ),
+            ));
+        }
+        joint_names.insert(name, k);
+        let seg_idx = |f: &Spanned<String>, role: &str| -> Result<usize, ModelError> {
+            index.get(f.get_ref().as_str()).copied().ok_or_else(|| {
+                err(
+                    Some(f.span()),
+                    format!(
+                        "joint {name}: {role} {:?} is not a segment of the model (segments: {})",
+                        f.get_ref(),
+                        all_segments()
+                    ),
+                )
+            })
+        };
+        let p = seg_idx(&j.parent, "parent")?;
+        let c = seg_idx(&j.child, "child")?;
+        let (pn, cn) = (j.parent.get_ref(), j.child.get_ref());
+        match parent[c] {
+            None => {
+                return Err(err(
+                    Some(j.child.span()),
+                    format!("joint {name}: child {cn} is the root segment, which has no parent to join"),
+                ))
+            }
+            Some(tp) if tp != p => {
+                return Err(err(
+                    Some(j.parent.span()),
+                    format!(
+                        "joint {name}: segment {cn}'s parent is {}, not {pn}; a joint joins a segment to its parent",
+                        file.segments[tp].name.get_ref()
+                    ),
+                ))
+            }
+            Some(_) => {}
+        }
+        if let Some(o) = joint_of_child[c] {
+            return Err(err(
+                Some(j.name.span()),
+                format!(
+                    "joints {} and {name} both join {cn} to {pn}; a segment has one joint to its parent",
+                    file.joints[o].name.get_ref()
+                ),
+            ));
+        }
+        joint_of_child[c] = Some(k);
+        let prior = match &j.prior {
+            None => None,
+            Some(ps) => {
+                let pt = parse_point(ps.get_ref())
+                    .map_err(|m| err(Some(ps.span()), format!("joint {name}: prior: {m}")))?;
+                for m in pt.markers() {
+                    match point_home.get(m) {
+                        Some(&h) if h == p || h == c => {}
+                        Some(&h) => {
+                            return Err(err(
+                                Some(ps.span()),
+                                format!(
+                                    "joint {name}: prior {pt} names marker {m:?} of segment {}; a prior is made of markers of the joint's segments ({pn}, {cn})",
+                                    file.segments[h].name.get_ref()
+                                ),
+                            ))
+                        }
+                        None => {
+                            return Err(err(
+                                Some(ps.span()),
+                                format!("joint {name}: prior {pt} names {m:?}, which is no marker of the model"),
+                            ))
+                        }
+                    }
+                }
+                Some(pt)
+            }
+        };
+        priors.push(prior);
+        extras.push(
+            joint_extras(j, p, c, &point_home, file)
+                .map_err(|(span, m)| err(span, format!("joint {name}: {m}")))?,
+        );
+    }
+
+    // Parents first, file order among siblings.
+    let n = file.segments.len();
+    let mut order: Vec<usize> = Vec::with_capacity(n);
+    let mut placed = vec![false; n];
+    while order.len() < n {
+        for i in 0..n {
+            if !placed[i] && parent[i].map_or(true, |p| placed[p]) {
+                placed[i] = true;
+                order.push(i);
+            }
+        }
+    }
+    let mut new_index = vec![0usize; n];
+    for (new, &old) in order.iter().enumerate() {
+        new_index[old] = new;
+    }
+    let segments: Vec<Segment> = order
+        .iter()
+        .map(|&old| {
+            let s = &file.segments[old];
+            Segment {
+                name: s.name.get_ref().clone(),
+                parent: parent[old].map(|p| new_index[p]),
+                markers: s.markers.get_ref().clone(),
+                frame: frames[old].clone(),
+                landmarks: s
+                    .landmarks
+                    .as_ref()
+                    .map(|l| l.get_ref().clone())
+                    .unwrap_or_default(),
+                anatomical: None,
+            }
+        })
+        .collect();
+    let mut joints = Vec::with_capacity(n - 1);
+    for &old in &order {
+        let Some(p_old) = parent[old] else { continue };
+        let (name, prior, extra) = match joint_of_child[old] {
+            Some(k) => (
+                file.joints[k].name.get_ref().clone(),
+                priors[k].clone(),
+                extras[k].clone(),
+            ),
+            None => {
+                let g = format!(
+                    "{}-{}",
+                    file.segments[p_old].name.get_ref(),
+                    file.segments[old].name.get_ref()
+                );
+                if let Some(&k) = joint_names.get(g.as_str()) {
+                    return Err(err(
+                        Some(file.joints[k].name.span()),
+                        format!(
+                            "segment {} has no [[joint]] table, and the name {g:?} it would get is taken by the joint of another segment",
+                            file.segments[old].name.get_ref()
+                        ),
+                    ));
+                }
+                (g, None, JointExtras::default())
+            }
+        };
+        joints.push(Joint {
+            name,
+            parent: new_index[p_old],
+            child: new_index[old],
+            prior,
+            kind: extra.kind,
+            side: extra.side,
+            regression: extra.regression,
+        });
+    }
+    let mut segments = segments;
+    // Triad points `joint(NAME)`: only the segment's own proximal joint, with a regression.
+    for (new, &old) in order.iter().enumerate() {
+        let s = &file.segments[old];
+        let FrameMethod::Triad(points) = &segments[new].frame else {
+            continue;
+        };
+        for p in points {
+            let Point::Joint(name) = p else { continue };
+            let seg = s.name.get_ref();
+            let why = match joints.iter().find(|j| &j.name == name) {
+                None => Some(format!("there is no joint {name}")),
+                Some(j) if j.child != new => Some(format!(
+                    "{name} joins {} to {}, it is not {seg}'s proximal joint",
+                    segments[j.child].name, segments[j.parent].name
+                )),
+                Some(j) if j.regression.is_none() => Some(format!(
+                    "joint {name} declares no regression (its centre from Step 2 needs {seg}'s frame first; add regression = {{ method = ..., r_asis = ..., l_asis = ..., psis = ... }} on the joint)"
+                )),
+                Some(_) => None,
+            };
+            if let Some(why) = why {
+                return Err(err(
+                    Some(s.frame.span()),
+                    format!("segment {seg}: triad point joint({name}): a triad may use only the centre of the segment's own proximal joint when that joint's centre comes from a regression over the parent's markers; {why}"),
+                ));
+            }
+        }
+    }
+    // Anatomical frames, checked against the final joints.
+    for (new, &old) in order.iter().enumerate() {
+        let s = &file.segments[old];
+        let Some(a) = &s.anatomical else { continue };
+        let seg = s.name.get_ref();
+        let def = anatomical_frame(a.get_ref(), new, &segments, &joints).map_err(|m| {
+            err(
+                Some(a.span()),
+                format!("segment {seg}: anatomical frame: {m}"),
+            )
+        })?;
+        segments[new].anatomical = Some(def);
+    }
+    Ok(Model {
+        name: model_name.clone(),
+        description: file.description.trim().to_string(),
+        segments,
+        joints,
+    })
+}
+
+/// A joint's clinical kind, side and regression, as checked.
+#[derive(Debug, Clone, Default)]
+struct JointExtras {
+    kind: Option<JointKind>,
+    side: Side,
+    regression: Option<HipRegression>,
+}
+
+type SpannedMsg = (Option<std::ops::Range<usize>>, String);
+
+fn joint_extras(
+    j: &JointFile,
+    parent: usize,
+    child: usize,
+    point_home: &HashMap<&str, usize>,
+    file: &ModelFile,
+) -> Result<JointExtras, SpannedMsg> {
+    let _ = child;
+    let kind = match &j.kind {
+        None => None,
+        Some(k) => Some(match k.get_ref().trim() {
+            "hip" => JointKind::Hip,
+            "knee" => JointKind::Knee,
+            "ankle" => JointKind::Ankle,
+            other => {
+                return Err((
+                    Some(k.span()),
+                    format!("kind {other:?} is not one of \"hip\", \"knee\", \"ankle\""),
+                ))
+            }
+        }),
+    };
+    let side = match &j.side {
+        None => Side::Right,
+        Some(v) => match v.get_ref().trim() {
+            "right" => Side::Right,
+            "left" => Side::Left,
+            other => {
+                return Err((
+                    Some(v.span()),
+                    format!("side {other:?} is not \"right\" or \"left\""),
+                ))
+            }
+        },
+    };
+    let use_for_frames = match &j.centre {
+        None => false,
+        Some(c) => match c.get_ref().trim() {
+            "fit" => false,
+            "regression" => true,
+            other => {
+                return Err((
+                    Some(c.span()),
+                    format!("centre {other:?} is not \"fit\" or \"regression\""),
+                ))
+            }
+        },
+    };
+    let regression = match &j.regression {
+        None => {
+            if use_for_frames {
+                return Err((
+                    j.centre.as_ref().map(|c| c.span()),
+                    "centre = \"regression\" needs a regression table".into(),
+                ));
+            }
+            None
+        }
+        Some(r) => {
+            let span = Some(r.span());
+            let rf = r.get_ref();
+            if kind.is_some_and(|k| k != JointKind::Hip) {
+                return Err((
+                    span,
+                    "a hip-centre regression on a joint that is not a hip".into(),
+                ));
+            }
+            let method = match rf.method.trim() {
+                "bell" => RegressionMethod::Bell,
+                "harrington" => RegressionMethod::Harrington,
+                other => {
+                    return Err((
+                        span,
+                        format!("regression method {other:?} is not \"bell\" or \"harrington\""),
+                    ))
+                }
+            };
+            let pelvis = file.segments[parent].name.get_ref();
+            let point = |what: &str, text: &str| -> Result<Point, SpannedMsg> {
+                let pt = parse_point(text)
+                    .map_err(|m| (span.clone(), format!("regression {what}: {m}")))?;
+                for m in pt.markers() {
+                    if point_home.get(m) != Some(&parent) {
+                        return Err((
+                            span.clone(),
+                            format!("regression {what}: {m:?} is not a marker or landmark of the joint's parent segment {pelvis}"),
+                        ));
+                    }
+                }
+                Ok(pt)
+            };
+            let r_asis = point("r_asis", &rf.r_asis)?;
+            let l_asis = point("l_asis", &rf.l_asis)?;
+            let psis = rf.psis.as_deref().map(|p| point("psis", p)).transpose()?;
+            if psis.is_none() {
+                return Err((span, "a regression needs psis (the PSIS midpoint or a sacrum marker: it fixes the pelvis frame's anterior direction, and Harrington's pelvic depth)".into()));
+            }
+            if same_point(&r_asis, &l_asis) {
+                return Err((
+                    span,
+                    "regression: r_asis and l_asis are the same point".into(),
+                ));
+            }
+            Some(HipRegression {
+                method,
+                r_asis,
+                l_asis,
+                psis,
+                use_for_frames,
+            })
+        }
+    };
+    Ok(JointExtras {
+        kind,
+        side,
+        regression,
+    })
+}
+
+fn anatomical_frame(
+    a: &AnatomicalFile,
+    seg: usize,
+    segments: &[Segment],
+    joints: &[Joint],
+) -> Result<AnatomicalFrameDef, String> {
+    let s = &segments[seg];
+    let point =
+        |what: &str, text: &str| -> Result<AnatomicalPoint, String> {
+            let p = parse_anatomical_point(text).map_err(|m| format!("{what}: {m}"))?;
+            for m in p.markers() {
+                if !s.markers.iter().chain(&s.landmarks).any(|x| x == m) {
+                    return Err(format!(
+                    "{what}: {m:?} is not a marker or landmark of {} (markers: {}; landmarks: {})",
+                    s.name,
+                    s.markers.join(", "),
+                    if s.landmarks.is_empty() { "none".to_string() } else { s.landmarks.join(", ") }
+                ));
+                }
+            }
+            if let AnatomicalPoint::Joint(j) = &p {
+                let ok = joints
+                    .iter()
+                    .any(|x| &x.name == j && (x.parent == seg || x.child == seg));
+                if !ok {
+                    let own: Vec<&str> = joints
+                        .iter()
+                        .filter(|x| x.parent == seg || x.child == seg)
+                        .map(|x| x.name.as_str())
+                        .collect();
+                    return Err(format!(
+                        "{what}: joint({j}) is not a joint of {} (its joints: {})",
+                        s.name,
+                        own.join(", ")
+                    ));
+                }
+            }
+            Ok(p)
+        };
+    let axis = |what: &str, d: &AxisFile| -> Result<AxisDef, String> {
+        let ax = match d.axis.trim() {
+            "x" => Axis::X,
+            "y" => Axis::Y,
+            "z" => Axis::Z,
+            other => {
+                return Err(format!(
+                    "{what}: axis {other:?} is not \"x\", \"y\" or \"z\""
+                ))
+            }
+        };
+        let from = point(&format!("{what}.from"), &d.from)?;
+        let to = point(&format!("{what}.to"), &d.to)?;
+        let key = |p: &AnatomicalPoint| {
+            let mut v: Vec<String> = match p {
+                AnatomicalPoint::Joint(j) => vec![format!("joint({j})")],
+                _ => p.markers().iter().map(|m| m.to_string()).collect(),
+            };
+            v.sort();
+            v
+        };
+        if key(&from) == key(&to) {
+            return Err(format!(
+                "{what}: from and to are the same point ({from}); the direction is undefined"
+            ));
+        }
+        Ok(AxisDef { axis: ax, from, to })
+    };
+    let origin = point("origin", &a.origin)?;
+    let first = axis("first", &a.first)?;
+    let second = axis("second", &a.second)?;
+    if first.axis == second.axis {
+        return Err(format!(
+            "first and second both give axis {}; they must give two different axes",
+            first.axis.as_str()
+        ));
+    }
+    Ok(AnatomicalFrameDef {
+        origin,
+        first,
+        second,
+    })
+}
+
+fn parse_frame(v: &toml::Value) -> Result<FrameMethod, String> {
+    const EXPECTED: &str =
+        "`frame` is \"cluster\" or { triad = [P1, P2, P3] } (markers or mid(A, B) of the segment)";
+    match v {
+        toml::Value::String(s) if s.trim() == "cluster" => Ok(FrameMethod::Cluster),
+        toml::Value::String(s) if s.trim() == "triad" => {
+            Err("`frame = \"triad\"` needs its points: frame = { triad = [P1, P2, P3] }".into())
+        }
+        toml::Value::String(s) => Err(format!("unknown frame method {s:?}; {EXPECTED}")),
+        toml::Value::Table(t) => {
+            if let Some(k) = t.keys().find(|k| k.as_str() != "triad") {
+                return Err(format!("unknown key {k:?} in `frame`; {EXPECTED}"));
+            }
+            let Some(toml::Value::Array(items)) = t.get("triad") else {
+                return Err(EXPECTED.into());
+            };
+            if items.len() != 3 {
+                return Err(format!(
+                    "a triad has exactly three points, this one has {}",
+                    items.len()
+                ));
+            }
+            let mut pts = Vec::with_capacity(3);
+            for it in items {
+                let s = it
+                    .as_str()
+                    .ok_or_else(|| format!("triad point {it} is not a string; {EXPECTED}"))?;
+                pts.push(parse_triad_point(s).map_err(|m| format!("triad: {m}"))?);
+            }
+            let [a, b, c]: [Point; 3] = pts.try_into().map_err(|_| EXPECTED.to_string())?;
+            Ok(FrameMethod::Triad([a, b, c]))
+        }
+        _ => Err(EXPECTED.into()),
+    }
+}
+
+/// Two points are the same if they are made of the same set of markers, or are the same
+/// joint's centre.
+fn same_point(a: &Point, b: &Point) -> bool {
+    match (a, b) {
+        (Point::Joint(x), Point::Joint(y)) => return x == y,
+        (Point::Joint(_), _) | (_, Point::Joint(_)) => return false,
+        _ => {}
+    }
+    let mut x = a.markers();
+    let mut y = b.markers();
+    x.sort_unstable();
+    y.sort_unstable();
+    x == y
+}
+
+/// The cycle reached by following parents from `start`, if any (each entry's parent is the next,
+/// the last's parent is the first).
+fn cycle_from(start: usize, parent: &[Option<usize>]) -> Option<Vec<usize>> {
+    let mut path = vec![start];
+    let mut at = start;
+    while let Some(p) = parent[at] {
+        if let Some(pos) = path.iter().position(|&k| k == p) {
+            // Report each cycle once: from its smallest index.
+            let cycle = path[pos..].to_vec();
+            let min = *cycle.iter().min()?;
+            return (min == start).then_some(cycle);
+        }
+        if path.len() > parent.len() {
+            return None;
+        }
+        path.push(p);
+        at = p;
+    }
+    None
+}

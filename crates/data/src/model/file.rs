@@ -1,0 +1,484 @@
+//! Model definition files (TOML): reading, checking, writing.
+//!
+//! A model file declares the segments of a multi-rigid-link model as a tree, the markers on each
+//! segment, how each segment's tentative frame (Step 1) is made, and the spherical joints between
+//! segments. Everything in it is checked when it is loaded ([`from_toml_str`], [`load`]); an error
+//! names the file, the line, and the segment, joint or marker concerned.
+//!
+//! # Format
+//!
+//! ```toml
+//! name = "paper-right-leg"                       # required, non-empty
+//! description = "The paper's right leg"          # optional, one line
+//!
+//! [[segment]]                                    # one table per segment, any order
+//! name = "pelvis"                                # required, unique
+//! markers = ["r-ASIS", "l-ASIS", "r-PSIS", "l-PSIS"]
+//! frame = { triad = ["r-ASIS", "l-ASIS", "mid(r-PSIS, l-PSIS)"] }
+//!
+//! [[segment]]
+//! name = "thigh"
+//! parent = "pelvis"                              # absent on exactly one segment: the root
+//! markers = ["GT", "LE", "ME"]
+//! frame = "cluster"                              # or a triad, as above
+//!
+//! [[joint]]                                      # optional: see below
+//! name = "hip"
+//! parent = "pelvis"
+//! child = "thigh"
+//! prior = "mid(LE, ME)"                          # optional anatomical estimate of the centre
+//! ```
+//!
+//! - **Segments** form a tree: every segment but one (the root) names its `parent`. Markers are the
+//!   model's names for them (a trial's labels are renamed to them by a label map); a marker is on
+//!   one segment only. Names may contain anything but `(`, `)` and `,`, and no surrounding spaces.
+//! - **`frame`** is how the segment's tentative frame is made in every frame of a trial:
+//!   - `{ triad = [P1, P2, P3] }`: the paper's frame from three points (origin at the centroid,
+//!     x' towards the incenter, z' normal to the plane). A point is a marker of the segment or the
+//!     midpoint of several of them, `mid(A, B)` (present only when all are), or the centre of the
+//!     segment's own proximal joint, `joint(NAME)`, when that joint declares a `regression` (below):
+//!     its centre is then known from the parent's markers before the segment's frame, so that a
+//!     segment with two markers of its own can be framed, e.g. a thigh with
+//!     `triad = ["joint(hip)", "LE", "ME"]` (missing where a regression marker is; Step 2 then
+//!     takes that centre as given, and its residual says how far it is from a point fixed in the
+//!     segment). Any other joint (no regression, or not the segment's proximal joint: Step 2's
+//!     centre needs the segment's frame first) is an error. The three points must
+//!     differ. A triad whose triangle is nearly equilateral or nearly flat is fragile; the check on
+//!     a trial (`linkfit_core::estimate::triad_conditions`) says so with numbers.
+//!   - `"cluster"`: least-squares rigid fit of all the segment's markers (at least three) to a
+//!     reference cluster taken from the trial (Söderkvist–Wedin / Kabsch).
+//! - **Joints** are spherical, one between each non-root segment and its parent. A `[[joint]]`
+//!   table names it and may give a `prior`: a point (as in a triad) over markers of the joint's
+//!   parent or child segment, used by Step 2 to fix the direction along which the centre is
+//!   undetermined (e.g. `mid(LE, ME)` for a knee that only flexes). `parent` and `child` must match
+//!   the segment tree. A non-root segment without a `[[joint]]` table gets a joint named
+//!   `<parent>-<child>` without prior.
+//! - **`landmarks`** (optional): anatomical landmarks of the segment's bone that are not part of
+//!   its tentative frame, e.g. epicondyle markers worn only in a static trial. They may be named
+//!   in priors and anatomical frames; in a trial without them, static calibration
+//!   (`linkfit_core::estimate::calibration`) reconstructs them from the segment's markers (CAST).
+//!   A landmark, like a marker, belongs to one segment.
+//! - **`anatomical`** (optional): the segment's anatomical frame (Step 3), over points that are
+//!   markers or landmarks of the segment, midpoints `mid(A, B)` of them, or the centre of a joint
+//!   of the segment, `joint(NAME)`:
+//!
+//!   ```toml
+//!   [segment.anatomical]                         # right after the segment's own keys
+//!   origin = "joint(hip)"
+//!   first  = { axis = "y", from = "mid(LE, ME)", to = "joint(hip)" }   # y = unit(to - from)
+//!   second = { axis = "z", from = "ME", to = "LE" }                     # z = orth(to - from)
+//!   ```
+//!
+//!   The third axis completes a right-handed frame (`x = y × z` here). The convention is x
+//!   anterior, y proximal, z to the right, on both sides (a left thigh's z goes from LE to ME).
+//!   The two axes must differ, and each direction's points must differ.
+//! - **Joint `kind`** (`"hip"`, `"knee"`, `"ankle"`, optional) names the clinical angle columns
+//!   (`linkfit_core::estimate::angles`); **`side`** (`"right"`, the default, or `"left"`) mirrors the
+//!   left side's ab/adduction and rotation so that their signs keep their clinical meaning.
+//! - **Joint `regression`** (optional, hips): `{ method = "harrington" | "bell", r_asis = P,
+//!   l_asis = P, psis = P }` over points of the parent (pelvis) segment (`psis`, e.g. `"mid(r-PSIS, l-PSIS)"` or a
+//!   sacrum marker, fixes the pelvis's anterior direction and Harrington's pelvic depth): the hip centre by regression
+//!   (`linkfit_core::estimate::regression`), reported with its distance to Step 2's. With
+//!   `centre = "regression"` (default `"fit"`) anatomical frames use it for `joint(NAME)`.
+//! - Unknown keys are errors (a misspelt `prior` must not be silently ignored).
+//!
+//! After loading, segments are ordered parents first (`segments[0]` is the root; siblings keep
+//! their order in the file), indices in [`Segment::parent`](crate::model::Segment) and
+//! [`Joint`](crate::model::Joint) refer to that order, and joints are in the order of their child
+//! segments. [`Model::to_toml`] writes a model back in this format.
+
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+use toml::Spanned;
+
+use super::{
+    builtin, check, AnatomicalPoint, AxisDef, FrameMethod, JointKind, Model, ModelError, Point,
+    RegressionMethod, Side,
+};
+
+/// A model file as written, before any check. Spans locate errors.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct ModelFile {
+    pub name: Spanned<String>,
+    #[serde(default)]
+    pub description: String,
+    #[serde(default, rename = "segment")]
+    pub segments: Vec<SegmentFile>,
+    #[serde(default, rename = "joint")]
+    pub joints: Vec<JointFile>,
+}
+
+/// A `[[segment]]` table as written.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct SegmentFile {
+    pub name: Spanned<String>,
+    pub parent: Option<Spanned<String>>,
+    pub markers: Spanned<Vec<String>>,
+    pub frame: Spanned<toml::Value>,
+    #[serde(default)]
+    pub landmarks: Option<Spanned<Vec<String>>>,
+    #[serde(default)]
+    pub anatomical: Option<Spanned<AnatomicalFile>>,
+}
+
+/// An `anatomical` table as written.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct AnatomicalFile {
+    pub origin: String,
+    pub first: AxisFile,
+    pub second: AxisFile,
+}
+
+/// `{ axis = "z", from = P, to = Q }` as written.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct AxisFile {
+    pub axis: String,
+    pub from: String,
+    pub to: String,
+}
+
+/// A joint's `regression` table as written.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RegressionFile {
+    pub method: String,
+    pub r_asis: String,
+    pub l_asis: String,
+    pub psis: Option<String>,
+}
+
+/// A `[[joint]]` table as written.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct JointFile {
+    pub name: Spanned<String>,
+    pub parent: Spanned<String>,
+    pub child: Spanned<String>,
+    pub prior: Option<Spanned<String>>,
+    pub kind: Option<Spanned<String>>,
+    pub side: Option<Spanned<String>>,
+    pub regression: Option<Spanned<RegressionFile>>,
+    pub centre: Option<Spanned<String>>,
+}
+
+/// Loads a model: `name_or_path` is a built-in model's name (see [`builtin::names`]) or the path
+/// of a model file. A string ending in `.toml` or containing a path separator is always taken as
+/// a path.
+pub fn load(name_or_path: &str) -> Result<Model, ModelError> {
+    let looks_like_path = name_or_path.ends_with(".toml")
+        || name_or_path.contains('/')
+        || name_or_path.contains(std::path::MAIN_SEPARATOR);
+    if !looks_like_path {
+        if let Some(m) = builtin::get(name_or_path) {
+            return Ok(m);
+        }
+        if !Path::new(name_or_path).is_file() {
+            return Err(ModelError::UnknownModel(
+                name_or_path.to_string(),
+                builtin::names().join(", "),
+            ));
+        }
+    }
+    load_file(Path::new(name_or_path))
+}
+
+/// Reads and checks a model file.
+pub fn load_file(path: &Path) -> Result<Model, ModelError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ModelError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    from_toml_str(&text, path)
+}
+
+/// Parses and checks a model from TOML text. `origin` names the text in errors (the file's
+/// path, or `<built-in NAME>`).
+pub fn from_toml_str(text: &str, origin: &Path) -> Result<Model, ModelError> {
+    let file: ModelFile = toml::from_str(text).map_err(|e| ModelError::Parse {
+        path: origin.to_path_buf(),
+        msg: describe_toml_error(text, &e),
+    })?;
+    check::build(&file, text, origin)
+}
+
+/// A TOML error as `line L, column C: message`. The parser leaves some messages empty (a control character in a comment); those are
+/// described from the character at the error's position.
+pub(crate) fn describe_toml_error(text: &str, e: &toml::de::Error) -> String {
+    let mut msg = e.message().trim().to_string();
+    if msg.is_empty() {
+        let at = e.span().map_or(text.len(), |s| s.start);
+        msg = match text.get(at..).and_then(|s| s.chars().next()) {
+            Some(c) if c.is_control() => format!(
+                "control character U+{:04X} is not allowed in TOML (not even in a comment); \
+                 remove it",
+                c as u32
+            ),
+            Some(c) => format!("unexpected character {c:?}"),
+            None => "not valid TOML".to_string(),
+        };
+    }
+    match e.span() {
+        Some(span) => {
+            let (line, col) = line_col(text, span.start);
+            format!("line {line}, column {col}: {msg}")
+        }
+        None => msg,
+    }
+}
+
+/// 1-based line and column (in characters) of byte offset `at` in `text`.
+pub(crate) fn line_col(text: &str, at: usize) -> (usize, usize) {
+    let at = at.min(text.len());
+    let mut at = at;
+    while !text.is_char_boundary(at) {
+        at -= 1;
+    }
+    let before = &text[..at];
+    let line = before.matches('\n').count() + 1;
+    let col = before
+        .rfind('\n')
+        .map_or(before, |i| &before[i + 1..])
+        .chars()
+        .count()
+        + 1;
+    (line, col)
+}
+
+/// Whether `s` is usable as a marker name: non-empty, no surrounding white space, none of
+/// `(`, `)`, `,`.
+pub(crate) fn valid_marker_name(s: &str) -> bool {
+    !s.is_empty() && s.trim() == s && !s.contains(['(', ')', ','])
+}
+
+/// Parses a point: a marker name, or `mid(A, B, ...)` over two or more distinct markers.
+pub fn parse_point(s: &str) -> Result<Point, String> {
+    let t = s.trim();
+    if let Some(rest) = t.strip_prefix("mid(") {
+        let inner = rest
+            .strip_suffix(')')
+            .ok_or_else(|| format!("malformed point {s:?}: `mid(` without its closing `)`"))?;
+        let names: Vec<String> = inner.split(',').map(|n| n.trim().to_string()).collect();
+        if names.len() < 2 {
+            return Err(format!(
+                "malformed point {s:?}: mid(...) needs two or more markers separated by commas"
+            ));
+        }
+        for (i, n) in names.iter().enumerate() {
+            if !valid_marker_name(n) {
+                return Err(format!("malformed point {s:?}: {n:?} is not a marker name"));
+            }
+            if names[..i].contains(n) {
+                return Err(format!("malformed point {s:?}: {n:?} is named twice"));
+            }
+        }
+        return Ok(Point::Mid(names));
+    }
+    if valid_marker_name(t) {
+        Ok(Point::Marker(t.to_string()))
+    } else {
+        Err(format!(
+            "malformed point {s:?}: expected a marker name or mid(A, B, ...)"
+        ))
+    }
+}
+
+/// Parses a point of an anatomical frame: a marker or landmark name, `mid(A, B, ...)`, or
+/// `joint(NAME)`.
+pub fn parse_anatomical_point(s: &str) -> Result<AnatomicalPoint, String> {
+    let t = s.trim();
+    if let Some(rest) = t.strip_prefix("joint(") {
+        let name = rest
+            .strip_suffix(')')
+            .ok_or_else(|| format!("malformed point {s:?}: `joint(` without its closing `)`"))?
+            .trim();
+        if name.is_empty() || name.contains(['(', ')', ',']) {
+            return Err(format!(
+                "malformed point {s:?}: joint(NAME) needs a joint name"
+            ));
+        }
+        return Ok(AnatomicalPoint::Joint(name.to_string()));
+    }
+    match parse_point(t)? {
+        Point::Marker(m) => Ok(AnatomicalPoint::Marker(m)),
+        Point::Mid(ms) => Ok(AnatomicalPoint::Mid(ms)),
+        Point::Joint(j) => Ok(AnatomicalPoint::Joint(j)),
+    }
+}
+
+/// Parses a triad point: a marker name, `mid(A, B, ...)`, or `joint(NAME)` (which the model
+/// check allows only for the segment's own proximal joint, when it has a regression).
+pub fn parse_triad_point(s: &str) -> Result<Point, String> {
+    Ok(match parse_anatomical_point(s)? {
+        AnatomicalPoint::Marker(m) => Point::Marker(m),
+        AnatomicalPoint::Mid(ms) => Point::Mid(ms),
+        AnatomicalPoint::Joint(j) => Point::Joint(j),
+    })
+}
+
+/// `s` as a TOML basic string, quoted and escaped.
+fn quote(s: &str) -> String {
+    let mut out = String::with_capacity(s.len() + 2);
+    out.push('"');
+    for c in s.chars() {
+        match c {
+            '"' => out.push_str("\\\""),
+            '\\' => out.push_str("\\\\"),
+            '\n' => out.push_str("\\n"),
+            '\t' => out.push_str("\\t"),
+            '\r' => out.push_str("\\r"),
+            c if c.is_control() => out.push_str(&format!("\\u{:04X}", c as u32)),
+            c => out.push(c),
+        }
+    }
+    out.push('"');
+    out
+}
+
+fn quoted_list<'a>(items: impl IntoIterator<Item = &'a str>) -> String {
+    let v: Vec<String> = items.into_iter().map(quote).collect();
+    format!("[{}]", v.join(", "))
+}
+
+impl Model {
+    /// The model in the TOML format of [`crate::model::file`]: every segment (parents first) and
+    /// every joint written out, so that [`from_toml_str`] gives the same model back.
+    pub fn to_toml(&self) -> String {
+        let seg_name = |i: usize| -> &str { self.segments.get(i).map_or("?", |s| s.name.as_str()) };
+        let mut out = String::new();
+        out.push_str(&format!("name = {}\n", quote(&self.name)));
+        out.push_str(&format!("description = {}\n", quote(&self.description)));
+        for s in &self.segments {
+            out.push_str("\n[[segment]]\n");
+            out.push_str(&format!("name = {}\n", quote(&s.name)));
+            if let Some(p) = s.parent {
+                out.push_str(&format!("parent = {}\n", quote(seg_name(p))));
+            }
+            out.push_str(&format!(
+                "markers = {}\n",
+                quoted_list(s.markers.iter().map(|m| m.as_str()))
+            ));
+            match &s.frame {
+                FrameMethod::Triad(points) => {
+                    let p: Vec<String> = points.iter().map(|p| p.to_string()).collect();
+                    out.push_str(&format!(
+                        "frame = {{ triad = {} }}\n",
+                        quoted_list(p.iter().map(|s| s.as_str()))
+                    ));
+                }
+                FrameMethod::Cluster => out.push_str("frame = \"cluster\"\n"),
+            }
+            if !s.landmarks.is_empty() {
+                out.push_str(&format!(
+                    "landmarks = {}\n",
+                    quoted_list(s.landmarks.iter().map(|m| m.as_str()))
+                ));
+            }
+            if let Some(a) = &s.anatomical {
+                let axis = |d: &AxisDef| {
+                    format!(
+                        "{{ axis = {}, from = {}, to = {} }}",
+                        quote(d.axis.as_str()),
+                        quote(&d.from.to_string()),
+                        quote(&d.to.to_string())
+                    )
+                };
+                out.push_str("\n[segment.anatomical]\n");
+                out.push_str(&format!("origin = {}\n", quote(&a.origin.to_string())));
+                out.push_str(&format!("first = {}\n", axis(&a.first)));
+                out.push_str(&format!("second = {}\n", axis(&a.second)));
+            }
+        }
+        for j in &self.joints {
+            out.push_str("\n[[joint]]\n");
+            out.push_str(&format!("name = {}\n", quote(&j.name)));
+            out.push_str(&format!("parent = {}\n", quote(seg_name(j.parent))));
+            out.push_str(&format!("child = {}\n", quote(seg_name(j.child))));
+            if let Some(p) = &j.prior {
+                out.push_str(&format!("prior = {}\n", quote(&p.to_string())));
+            }
+            if let Some(k) = j.kind {
+                let k = match k {
+                    JointKind::Hip => "hip",
+                    JointKind::Knee => "knee",
+                    JointKind::Ankle => "ankle",
+                };
+                out.push_str(&format!("kind = {}\n", quote(k)));
+            }
+            if j.side == Side::Left {
+                out.push_str("side = \"left\"\n");
+            }
+            if let Some(r) = &j.regression {
+                let m = match r.method {
+                    RegressionMethod::Bell => "bell",
+                    RegressionMethod::Harrington => "harrington",
+                };
+                let psis = r
+                    .psis
+                    .as_ref()
+                    .map(|p| format!(", psis = {}", quote(&p.to_string())))
+                    .unwrap_or_default();
+                out.push_str(&format!(
+                    "regression = {{ method = {}, r_asis = {}, l_asis = {}{psis} }}\n",
+                    quote(m),
+                    quote(&r.r_asis.to_string()),
+                    quote(&r.l_asis.to_string())
+                ));
+                if r.use_for_frames {
+                    out.push_str("centre = \"regression\"\n");
+                }
+            }
+        }
+        out
+    }
+}
+
+/// `<built-in NAME>`, the origin used in errors about a built-in model's text.
+pub(crate) fn builtin_origin(name: &str) -> PathBuf {
+    PathBuf::from(format!("<built-in {name}>"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn points_parse_and_print_back() {
+        assert_eq!(parse_point(" GT ").unwrap(), Point::Marker("GT".into()));
+        let p = parse_point("mid( LE ,ME)").unwrap();
+        assert_eq!(p, Point::Mid(vec!["LE".into(), "ME".into()]));
+        assert_eq!(p.to_string(), "mid(LE, ME)");
+        assert_eq!(parse_point(&p.to_string()).unwrap(), p);
+        for bad in [
+            "mid(LE)",
+            "mid(LE, ME",
+            "mid(LE,,ME)",
+            "mid(LE, LE)",
+            "LE, ME",
+            "",
+            "max(LE, ME)",
+        ] {
+            assert!(parse_point(bad).is_err(), "{bad:?} should not parse");
+        }
+    }
+
+    #[test]
+    fn line_and_column_are_one_based() {
+        let t = "a\nbcd\néf";
+        assert_eq!(line_col(t, 0), (1, 1));
+        assert_eq!(line_col(t, 4), (2, 3));
+        assert_eq!(line_col(t, 8), (3, 2));
+        assert_eq!(line_col(t, 999), (3, 3));
+    }
+
+    #[test]
+    fn quoting_escapes() {
+        assert_eq!(quote("a\"b\\c"), r#""a\"b\\c""#);
+        let v: toml::Value = toml::from_str(&format!("x = {}", quote("tab\there \u{1}"))).unwrap();
+        assert_eq!(v["x"].as_str(), Some("tab\there \u{1}"));
+    }
+}

@@ -1,0 +1,327 @@
+//! The multi-rigid-link model: segments in a tree, the markers on each, how each segment's
+//! tentative frame is made, and the spherical joints between them.
+//!
+//! Models come from TOML files ([`file`] documents the format; [`load`] takes a built-in's name
+//! or a path) or built-ins (see [`builtin`]); [`check`] holds the checks. Marker names in a model are the
+//! model's own (the paper's: `r-ASIS`, `GT`, `LE`...); a trial's labels are renamed to them with a
+//! label map before fitting, so the estimation core only ever sees model names.
+
+pub mod check;
+mod error;
+pub mod file;
+pub mod labels;
+
+pub use error::ModelError;
+pub use file::{from_toml_str, load, load_file};
+pub use labels::LabelMap;
+
+/// A named point over a trial's markers, as used in triads and joint priors.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+pub enum Point {
+    /// A marker, by its model name.
+    Marker(String),
+    /// The mean of several markers (`mid(LE, ME)`); present only when all of them are.
+    Mid(Vec<String>),
+    /// The centre of the named joint (`joint(hip)`), in triads only: the segment's own
+    /// proximal joint, whose centre comes from a regression over the parent's markers
+    /// ([`Joint::regression`]), so that it is known before the segment's frame.
+    Joint(String),
+}
+
+impl Point {
+    /// The marker names the point is made of (none for a joint centre: see
+    /// [`Model::point_markers`]).
+    pub fn markers(&self) -> Vec<&str> {
+        match self {
+            Point::Marker(m) => vec![m.as_str()],
+            Point::Mid(ms) => ms.iter().map(|s| s.as_str()).collect(),
+            Point::Joint(_) => Vec::new(),
+        }
+    }
+}
+
+impl std::fmt::Display for Point {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Point::Marker(m) => f.write_str(m),
+            Point::Mid(ms) => write!(f, "mid({})", ms.join(", ")),
+            Point::Joint(j) => write!(f, "joint({j})"),
+        }
+    }
+}
+
+/// Which Step-1 method to use for every segment, overriding the model's choice.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FrameChoice {
+    /// The paper's triad (the model's three points; a cluster segment uses its first three
+    /// markers).
+    Triad,
+    /// The least-squares rigid fit of all the segment's markers.
+    Cluster,
+}
+
+impl FrameChoice {
+    /// `triad` or `cluster`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            FrameChoice::Triad => "triad",
+            FrameChoice::Cluster => "cluster",
+        }
+    }
+}
+
+/// How a segment's tentative frame (Step 1) is made.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+pub enum FrameMethod {
+    /// The paper's triad: centroid, incenter direction, plane normal of three points.
+    Triad([Point; 3]),
+    /// Least-squares rigid fit (Söderkvist–Wedin / Kabsch) of all the segment's markers to a
+    /// reference cluster taken from the trial.
+    Cluster,
+}
+
+/// A body segment (one rigid link of the model).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Segment {
+    /// Segment name (`pelvis`, `thigh`...).
+    pub name: String,
+    /// Index of the parent segment in [`Model::segments`]; `None` for the root.
+    pub parent: Option<usize>,
+    /// Markers attached to the segment, by model name.
+    pub markers: Vec<String>,
+    /// How its tentative frame is made.
+    pub frame: FrameMethod,
+    /// Anatomical landmarks of the segment's bone that are not used for its tentative frame
+    /// (model names): markers placed only in a static trial, reconstructed in other trials from
+    /// the segment's cluster (`linkfit_core::estimate::calibration`). Empty by default.
+    pub landmarks: Vec<String>,
+    /// The segment's anatomical frame (Step 3), when the model defines one.
+    pub anatomical: Option<AnatomicalFrameDef>,
+}
+
+/// A named point of an anatomical frame definition: a marker or landmark, a midpoint of
+/// several, or a joint centre (Step 2's, or a regression's when the joint says so).
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+pub enum AnatomicalPoint {
+    /// A marker or landmark, by its model name.
+    Marker(String),
+    /// The mean of several markers or landmarks (`mid(LE, ME)`).
+    Mid(Vec<String>),
+    /// The centre of the named joint (`joint(hip)`).
+    Joint(String),
+}
+
+impl AnatomicalPoint {
+    /// The marker or landmark names the point is made of (none for a joint centre).
+    pub fn markers(&self) -> Vec<&str> {
+        match self {
+            AnatomicalPoint::Marker(m) => vec![m.as_str()],
+            AnatomicalPoint::Mid(ms) => ms.iter().map(|s| s.as_str()).collect(),
+            AnatomicalPoint::Joint(_) => Vec::new(),
+        }
+    }
+}
+
+impl std::fmt::Display for AnatomicalPoint {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            AnatomicalPoint::Marker(m) => f.write_str(m),
+            AnatomicalPoint::Mid(ms) => write!(f, "mid({})", ms.join(", ")),
+            AnatomicalPoint::Joint(j) => write!(f, "joint({j})"),
+        }
+    }
+}
+
+/// A local axis of a frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Axis {
+    /// x (anterior in an anatomical frame).
+    X,
+    /// y (proximal, along the segment).
+    Y,
+    /// z (to the right).
+    Z,
+}
+
+impl Axis {
+    /// Column index: 0, 1, 2.
+    pub fn index(self) -> usize {
+        match self {
+            Axis::X => 0,
+            Axis::Y => 1,
+            Axis::Z => 2,
+        }
+    }
+
+    /// `x`, `y` or `z`.
+    pub fn as_str(self) -> &'static str {
+        ["x", "y", "z"][self.index()]
+    }
+}
+
+/// One axis of an anatomical frame definition: the direction from one point to another.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+pub struct AxisDef {
+    /// Which local axis the direction gives.
+    pub axis: Axis,
+    /// Tail of the direction.
+    pub from: AnatomicalPoint,
+    /// Head of the direction.
+    pub to: AnatomicalPoint,
+}
+
+/// A declarative anatomical frame (DESIGN.md, Step 3): an origin, a first axis along
+/// `unit(to - from)`, a second axis along the part of its direction orthogonal to the first
+/// (`orth(v)`), and the third completing a right-handed frame.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+pub struct AnatomicalFrameDef {
+    /// Origin of the anatomical frame.
+    pub origin: AnatomicalPoint,
+    /// The first axis, exactly along its direction.
+    pub first: AxisDef,
+    /// The second axis, along the part of its direction orthogonal to the first.
+    pub second: AxisDef,
+}
+
+/// The body side of a joint: the left side's clinical angles are mirrored (ab/adduction and
+/// rotation change sign) so that they keep their clinical meaning with z to the right.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Side {
+    /// Right (the default).
+    #[default]
+    Right,
+    /// Left.
+    Left,
+}
+
+/// What kind of anatomical joint a model joint is, naming its clinical angle columns.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum JointKind {
+    /// Hip: flexion, adduction, internal rotation.
+    Hip,
+    /// Knee: flexion, adduction (varus), internal rotation.
+    Knee,
+    /// Ankle: dorsiflexion, inversion, internal rotation.
+    Ankle,
+}
+
+/// A hip-joint-centre regression on pelvis landmarks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RegressionMethod {
+    /// Bell, Pedersen & Brand (1990), from the pelvic width.
+    Bell,
+    /// Harrington et al. (2007), from the pelvic width and depth.
+    Harrington,
+}
+
+/// A hip-centre regression of a joint, over points of its parent (pelvis) segment.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+pub struct HipRegression {
+    /// The regression.
+    pub method: RegressionMethod,
+    /// Right ASIS.
+    pub r_asis: Point,
+    /// Left ASIS.
+    pub l_asis: Point,
+    /// The posterior point: the PSIS midpoint (or a sacrum marker). Required by Harrington.
+    pub psis: Option<Point>,
+    /// Use the regression's centre instead of Step 2's in anatomical frames (`joint(...)`).
+    pub use_for_frames: bool,
+}
+
+/// A spherical joint between a parent and a child segment.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Joint {
+    /// Joint name (`hip`, `knee`, `ankle`).
+    pub name: String,
+    /// Index of the parent segment.
+    pub parent: usize,
+    /// Index of the child segment.
+    pub child: usize,
+    /// An anatomical estimate of the centre (e.g. `mid(LE, ME)` for the knee), used to fix the
+    /// direction along which Step 2 leaves the centre undetermined.
+    pub prior: Option<Point>,
+    /// The anatomical joint it is, naming its clinical angles (`None`: only the raw Euler
+    /// angles are reported).
+    pub kind: Option<JointKind>,
+    /// Body side (right by default); the left side's clinical angles are mirrored.
+    pub side: Side,
+    /// A hip-centre regression to compute (and compare with Step 2's centre), if any.
+    pub regression: Option<HipRegression>,
+}
+
+/// A checked model: a tree of segments with one root, every parent listed before its
+/// children (`segments[0]` is the root), one joint per non-root segment.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Model {
+    /// Model name.
+    pub name: String,
+    /// One-line description.
+    pub description: String,
+    /// Segments, parents before children.
+    pub segments: Vec<Segment>,
+    /// Joints, in the order of their child segments.
+    pub joints: Vec<Joint>,
+}
+
+impl Model {
+    /// Whether any segment has an anatomical frame.
+    pub fn has_anatomical_frames(&self) -> bool {
+        self.segments.iter().any(|s| s.anatomical.is_some())
+    }
+
+    /// The segment a landmark (model name) belongs to.
+    pub fn segment_of_landmark(&self, landmark: &str) -> Option<usize> {
+        self.segments
+            .iter()
+            .position(|s| s.landmarks.iter().any(|m| m == landmark))
+    }
+
+    /// Index of the segment named `name`.
+    pub fn segment_index(&self, name: &str) -> Option<usize> {
+        self.segments.iter().position(|s| s.name == name)
+    }
+
+    /// Index of the joint named `name`.
+    pub fn joint_index(&self, name: &str) -> Option<usize> {
+        self.joints.iter().position(|j| j.name == name)
+    }
+
+    /// The joint whose child is segment `seg` (`None` for the root).
+    pub fn joint_to_parent(&self, seg: usize) -> Option<usize> {
+        self.joints.iter().position(|j| j.child == seg)
+    }
+
+    /// The marker names a point is computed from: its own, or for `joint(NAME)` those of the
+    /// joint's regression (none if the joint has no regression).
+    pub fn point_markers<'a>(&'a self, point: &'a Point) -> Vec<&'a str> {
+        match point {
+            Point::Joint(name) => self
+                .joint_index(name)
+                .and_then(|j| self.joints[j].regression.as_ref())
+                .map(|r| {
+                    [Some(&r.r_asis), Some(&r.l_asis), r.psis.as_ref()]
+                        .into_iter()
+                        .flatten()
+                        .flat_map(|p| p.markers())
+                        .collect()
+                })
+                .unwrap_or_default(),
+            p => p.markers(),
+        }
+    }
+
+    /// The segment a marker (model name) is attached to.
+    pub fn segment_of_marker(&self, marker: &str) -> Option<usize> {
+        self.segments
+            .iter()
+            .position(|s| s.markers.iter().any(|m| m == marker))
+    }
+}
+
+pub mod builtin;

@@ -1,0 +1,97 @@
+//! A fit request: everything that decides a fit of one trial, enough to redo it exactly. Output
+//! folders record it (`summary.json`, key `input`) so that `linkfit report` and `linkfit export`
+//! can redo the fit.
+
+use std::path::Path;
+
+use crate::model::FrameChoice;
+
+/// Which Euler sequence the joint angles use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AngleSequence {
+    /// x-y-z, the paper's (ab/adduction, rotation, flexion).
+    #[default]
+    Xyz,
+    /// The ISB joint coordinate system's z-x-y (flexion, ab/adduction, rotation).
+    Isb,
+}
+
+/// Everything that decides a fit of one trial: enough to redo it exactly.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct FitRequest {
+    /// The trial file (C3D or TRC).
+    pub trial: String,
+    /// A built-in model's name or a model file's path.
+    pub model: String,
+    /// A label map file, if any.
+    #[serde(default)]
+    pub map: Option<String>,
+    /// The tentative-frame method for every segment, overriding the model's.
+    #[serde(default)]
+    pub frames: Option<FrameChoice>,
+    /// A static trial for landmark calibration (CAST), if any.
+    #[serde(default, rename = "static")]
+    pub static_trial: Option<String>,
+    /// The Euler sequence of the joint angles.
+    #[serde(default)]
+    pub angles: AngleSequence,
+    /// Keep the tentative frames even when the model has anatomical frames.
+    #[serde(default)]
+    pub tentative: bool,
+    /// Fill interior gaps of at most this many frames by cubic spline (`None`: no filling).
+    #[serde(default)]
+    pub fill_gaps: Option<usize>,
+    /// Zero-lag Butterworth low-pass of the markers at this cut-off, Hz (`None`: no filter).
+    #[serde(default)]
+    pub lowpass_hz: Option<f64>,
+    /// Static calibration: how far (m) a cluster may differ from the static trial, both in the
+    /// distance between two of its markers and in one marker's fit residual. `None`: 10 mm.
+    #[serde(default)]
+    pub cluster_tolerance_m: Option<f64>,
+}
+
+impl Default for FitRequest {
+    fn default() -> FitRequest {
+        FitRequest::new("", "")
+    }
+}
+
+impl FitRequest {
+    /// A request with the model's own choices for everything.
+    pub fn new(trial: impl Into<String>, model: impl Into<String>) -> FitRequest {
+        FitRequest {
+            trial: trial.into(),
+            model: model.into(),
+            map: None,
+            frames: None,
+            static_trial: None,
+            angles: AngleSequence::Xyz,
+            tentative: false,
+            cluster_tolerance_m: None,
+            fill_gaps: None,
+            lowpass_hz: None,
+        }
+    }
+
+    /// The same request with absolute file paths (so that it can be redone from any folder).
+    /// A model name that is not an existing file stays as it is (a built-in).
+    pub fn with_absolute_paths(&self) -> FitRequest {
+        let abs = |p: &str| {
+            std::path::absolute(p)
+                .map(|a| a.display().to_string())
+                .unwrap_or_else(|_| p.to_string())
+        };
+        FitRequest {
+            trial: abs(&self.trial),
+            model: if Path::new(&self.model).is_file() {
+                abs(&self.model)
+            } else {
+                self.model.clone()
+            },
+            map: self.map.as_deref().map(abs),
+            static_trial: self.static_trial.as_deref().map(abs),
+            ..self.clone()
+        }
+    }
+}

@@ -1,0 +1,1307 @@
+//! TRC (Track Row Column) marker files, in OpenSim's conventions.
+//!
+//! A TRC file is text: three header lines, a label line, a coordinate sub-header, then one row
+//! per frame:
+//!
+//! ```text
+//! PathFileType  4  (X/Y/Z)  walk.trc
+//! DataRate  CameraRate  NumFrames  NumMarkers  Units  OrigDataRate  OrigDataStartFrame  OrigNumFrames
+//! 60.00     60.00       151        41          mm     60.00         1                   151
+//! Frame#  Time  R.ASIS        L.ASIS        ...
+//!               X1  Y1  Z1    X2  Y2  Z2    ...
+//!
+//! 1       0.000  596.88  1044.68  118.56  604.53  1031.05  -141.86  ...
+//! ```
+//!
+//! # Reading
+//!
+//! Real files vary, and the reader takes them as they are:
+//!
+//! - Cells are separated by tabs, or by commas when line 1 has no tab (pyomeca's variant).
+//!   Line endings may be LF, CRLF or CR; a UTF-8 byte-order mark is skipped; labels that are not
+//!   UTF-8 are read as Latin-1.
+//! - Line 2 names the header fields and line 3 gives their values; they are matched by name
+//!   (empty cells ignored), so extra tabs between values and any field order are fine.
+//!   `DataRate` is the point rate (`CameraRate` if `DataRate` is absent, with a warning).
+//!   `Units` may be `mm`, `cm` or `m` (absent: mm, with a warning); positions in the
+//!   [`Trial`] are metres and [`Trial::units`] keeps the file's unit.
+//! - Labels are the non-empty cells of line 4 after `Frame#` and `Time`. When they all sit at the
+//!   canonical columns (2, 5, 8, ...) a blank label keeps its place and the marker gets a
+//!   generated name; otherwise (some OpenSim files shift the labels by one column) they are
+//!   taken in order.
+//! - Every line after line 4 whose first cell is not a number (the X1 Y1 Z1 sub-header, blank
+//!   lines) is skipped until the first data row. After it, blank lines are skipped and every
+//!   other line must be a data row.
+//! - A missing coordinate is an empty cell or `NaN` in any case, with or without spaces. A sample
+//!   is present only when its X, Y and Z are all numbers; a sample with one or two of them is
+//!   missing (counted in a warning). A sample of exactly (0, 0, 0) is missing too, with a
+//!   warning: older OpenSim exports wrote missing markers so (`test_walking.trc` against its
+//!   C3D), and a real marker never sits exactly on the lab origin. Rows shorter than the
+//!   header leave their trailing markers missing; trailing empty cells are ignored.
+//! - **The data win over the header.** The frame count is the number of data rows, whatever
+//!   `NumFrames` says; the marker count is the larger of the label count and the widest row
+//!   (columns beyond the labels are markers named `Unlabel#N`, N their 1-based column index, as
+//!   BTK names them). Each disagreement with the header is reported as a warning by
+//!   [`read_with_warnings`], never silently.
+//! - The first frame is the first row's `Frame#`. The `Time` column is checked against
+//!   `DataRate` (a warning if they disagree by more than 1 %) but not used.
+//! - Errors name the file and the line (and column for a bad number): an empty file, a header
+//!   cut short, a row that is not numbers, a header that is not TRC. Memory is bounded by the
+//!   file's size: no header value is trusted for an allocation.
+//!
+//! # Writing
+//!
+//! [`write`] produces what OpenSim 4 (and Mokka/BTK) read: tab separated, `PathFileType 4`, the
+//! 8-field header with DataRate = CameraRate = OrigDataRate = the trial's rate,
+//! OrigDataStartFrame = the first frame, units = [`Trial::units`] (metres converted back), the
+//! label line with each label followed by two empty cells, the `X1 Y1 Z1 ...` sub-header and a
+//! blank line. `Frame#` counts from [`Trial::first_frame`]; `Time` is `i / rate`, the time from
+//! the start of the trial, as OpenSim writes it when it exports a C3D file (its
+//! `test_walking.trc`: frame 1 at 0 s) and as [`Trial::time_s`] counts. Missing samples are
+//! empty cells: the original Motion Analysis convention, read as missing by OpenSim 4, BTK and
+//! pyomeca alike (OpenSim also reads `NaN`, but older tools do not). Numbers are written with
+//! 12 significant digits, trailing zeros dropped, so that TRC → TRC reproduces every value read
+//! to about 1e-12 relative.
+
+use std::io::Write;
+use std::path::Path;
+
+use super::atomic::write_atomic;
+use super::{Error, ErrorKind};
+use linkfit_data::trial::{Format, LengthUnit, Markers, Trial};
+
+const MISSING: [f64; 3] = [f64::NAN; 3];
+
+/// Reads a TRC file (see the module documentation). Positions come out in metres.
+/// Warnings about header/data disagreements are dropped; use [`read_with_warnings`] to get them.
+pub fn read(path: &Path) -> Result<Trial, Error> {
+    read_with_warnings(path).map(|(trial, _)| trial)
+}
+
+/// Reads a TRC file and returns, with the trial, one warning per disagreement between the
+/// header and the data, or per oddity the reader resolved (see the module documentation).
+pub fn read_with_warnings(path: &Path) -> Result<(Trial, Vec<String>), Error> {
+    let bytes = std::fs::read(path).map_err(|e| Error::new(path, ErrorKind::Os(e)))?;
+    parse(&bytes, path)
+}
+
+/// Parses the bytes of a TRC file; `path` is used in messages and as the trial's source.
+pub fn parse(bytes: &[u8], path: &Path) -> Result<(Trial, Vec<String>), Error> {
+    Parser::new(bytes, path).run()
+}
+
+/// Writes `trial` as a TRC file at `path` (see the module documentation), atomically.
+pub fn write(path: &Path, trial: &Trial) -> Result<(), Error> {
+    check_writable(trial).map_err(|m| Error::new(path, ErrorKind::Unwritable(m)))?;
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    write_atomic(path, |w| write_to(w, trial, &name))
+}
+
+/// Writes `trial` as TRC text to `w`; `file_name` goes on line 1.
+/// Fails with `InvalidInput` if the trial has no frames or no positive finite rate.
+pub fn write_to<W: Write>(w: &mut W, trial: &Trial, file_name: &str) -> std::io::Result<()> {
+    check_writable(trial).map_err(std::io::Error::other)?;
+    let m = &trial.markers;
+    let n_markers = m.n_markers();
+    let n_frames = m.n_frames();
+    let rate = trial.point_rate_hz;
+    let per_metre = per_metre(trial.units);
+    let mut buf: Vec<u8> = Vec::with_capacity(1 << 16);
+
+    buf.extend_from_slice(b"PathFileType\t4\t(X/Y/Z)\t");
+    push_clean(&mut buf, file_name);
+    buf.extend_from_slice(
+        b"\nDataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\t\
+          OrigDataStartFrame\tOrigNumFrames\n",
+    );
+    for v in [rate, rate] {
+        push_number(&mut buf, v);
+        buf.push(b'\t');
+    }
+    write!(
+        buf,
+        "{n_frames}\t{n_markers}\t{}\t",
+        trial.units.as_str().to_ascii_lowercase()
+    )?;
+    push_number(&mut buf, rate);
+    writeln!(buf, "\t{}\t{n_frames}", trial.first_frame)?;
+    buf.extend_from_slice(b"Frame#\tTime");
+    for (k, label) in m.labels().iter().enumerate() {
+        buf.push(b'\t');
+        if label.trim().is_empty() {
+            write!(buf, "Unlabel#{}", k + 1)?;
+        } else {
+            push_clean(&mut buf, label);
+        }
+        buf.extend_from_slice(b"\t\t");
+    }
+    buf.extend_from_slice(b"\n\t");
+    for k in 1..=n_markers {
+        write!(buf, "\tX{k}\tY{k}\tZ{k}")?;
+    }
+    buf.extend_from_slice(b"\n\n");
+
+    let raw = m.raw_metres();
+    for f in 0..n_frames {
+        push_u64(&mut buf, u64::from(trial.first_frame) + f as u64);
+        buf.push(b'\t');
+        push_number(&mut buf, f as f64 / rate);
+        for p in &raw[f * n_markers..(f + 1) * n_markers] {
+            if p[0].is_nan() {
+                buf.extend_from_slice(b"\t\t\t");
+            } else {
+                for c in p {
+                    buf.push(b'\t');
+                    push_number(&mut buf, c * per_metre);
+                }
+            }
+        }
+        buf.push(b'\n');
+        if buf.len() >= 1 << 16 {
+            w.write_all(&buf)?;
+            buf.clear();
+        }
+    }
+    w.write_all(&buf)
+}
+
+fn check_writable(trial: &Trial) -> Result<(), String> {
+    if !(trial.point_rate_hz.is_finite() && trial.point_rate_hz > 0.0) {
+        return Err(format!(
+            "the point rate {} Hz is not a positive number",
+            trial.point_rate_hz
+        ));
+    }
+    if trial.n_frames() == 0 {
+        return Err("the trial has no frames".into());
+    }
+    Ok(())
+}
+
+/// File units per metre (1000 for mm).
+pub(crate) fn per_metre(unit: LengthUnit) -> f64 {
+    match unit {
+        LengthUnit::Mm => 1000.0,
+        LengthUnit::Cm => 100.0,
+        LengthUnit::M => 1.0,
+    }
+}
+
+/// Appends `s` with tabs, commas and line breaks replaced by spaces (they would break the
+/// table).
+fn push_clean(buf: &mut Vec<u8>, s: &str) {
+    for c in s.chars() {
+        match c {
+            '\t' | '\r' | '\n' => buf.push(b' '),
+            _ => {
+                let mut tmp = [0u8; 4];
+                buf.extend_from_slice(c.encode_utf8(&mut tmp).as_bytes());
+            }
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Numbers
+
+/// Exact powers of ten representable in f64 (10^0 ..= 10^22).
+const POW10: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+/// Significant digits written for a number.
+const SIG_DIGITS: i32 = 12;
+
+/// Appends a finite number with [`SIG_DIGITS`] significant digits in plain decimal notation,
+/// trailing zeros dropped (`246.329`, `-0.0517`, `0`), or in exponent notation (`-1e-4`,
+/// `2.5e15`, same digits) below 1e-3 or from 1e15 in magnitude. Non-finite values are written `NaN`.
+pub(crate) fn push_number(buf: &mut Vec<u8>, v: f64) {
+    if v == 0.0 {
+        buf.push(b'0');
+        return;
+    }
+    if !v.is_finite() {
+        buf.extend_from_slice(b"NaN");
+        return;
+    }
+    let a = v.abs();
+    if !(1e-3..1e15).contains(&a) {
+        let t = format!("{:.*e}", (SIG_DIGITS - 1) as usize, v);
+        let (mant, exp) = t.split_once('e').unwrap_or((&t, "0"));
+        let mant = if mant.contains('.') {
+            mant.trim_end_matches('0').trim_end_matches('.')
+        } else {
+            mant
+        };
+        buf.extend_from_slice(mant.as_bytes());
+        buf.push(b'e');
+        buf.extend_from_slice(exp.as_bytes());
+        return;
+    }
+    // e: digits before the decimal point, 10^(e-1) <= a < 10^e (e <= 0 below 1).
+    let e: i32 = if a >= 1.0 {
+        let mut e = 1;
+        while e < 16 && a >= POW10[e as usize] {
+            e += 1;
+        }
+        e
+    } else if a >= 0.1 {
+        0
+    } else if a >= 0.01 {
+        -1
+    } else {
+        -2
+    };
+    let decimals = (SIG_DIGITS - e).max(0) as usize;
+    let scaled = (a * POW10[decimals]).round() as u64;
+    // Digits of `scaled`, right-aligned, at least `decimals + 1` of them.
+    let mut digits = [b'0'; 24];
+    let mut start = write_digits(&mut digits, scaled);
+    start = start.min(digits.len() - decimals - 1);
+    let mut end = digits.len();
+    let point = end - decimals;
+    while end > point && digits[end - 1] == b'0' {
+        end -= 1;
+    }
+    let mut out = [0u8; 32];
+    let mut n = 0;
+    if v < 0.0 && scaled != 0 {
+        out[0] = b'-';
+        n = 1;
+    }
+    let int = &digits[start..point];
+    out[n..n + int.len()].copy_from_slice(int);
+    n += int.len();
+    if end > point {
+        out[n] = b'.';
+        n += 1;
+        let frac = &digits[point..end];
+        out[n..n + frac.len()].copy_from_slice(frac);
+        n += frac.len();
+    }
+    buf.extend_from_slice(&out[..n]);
+}
+
+/// Two-digit decimal strings "00" to "99".
+const DIGIT_PAIRS: &[u8; 200] = b"0001020304050607080910111213141516171819\
+    2021222324252627282930313233343536373839404142434445464748495051525354555657585960616263646566676869\
+    707172737475767778798081828384858687888990919293949596979899";
+
+/// Writes the decimal digits of `n` right-aligned at the end of `buf`; returns where they start.
+#[inline]
+fn write_digits(buf: &mut [u8; 24], mut n: u64) -> usize {
+    let mut i = buf.len();
+    while n >= 100 {
+        let r = (n % 100) as usize * 2;
+        n /= 100;
+        i -= 2;
+        buf[i..i + 2].copy_from_slice(&DIGIT_PAIRS[r..r + 2]);
+    }
+    if n >= 10 {
+        let r = n as usize * 2;
+        i -= 2;
+        buf[i..i + 2].copy_from_slice(&DIGIT_PAIRS[r..r + 2]);
+    } else {
+        i -= 1;
+        buf[i] = b'0' + n as u8;
+    }
+    i
+}
+
+/// Appends an unsigned integer in decimal.
+pub(crate) fn push_u64(buf: &mut Vec<u8>, n: u64) {
+    let mut digits = [0u8; 24];
+    let start = write_digits(&mut digits, n);
+    buf.extend_from_slice(&digits[start..]);
+}
+
+/// A cell as a number: `Ok(None)` for a missing value (empty, `NaN` in any case),
+/// `Err(())` for text that is not a number.
+fn parse_cell(cell: &[u8]) -> Result<Option<f64>, ()> {
+    let s = cell.trim_ascii();
+    if s.is_empty() {
+        return Ok(None);
+    }
+    if let Some(v) = fast_parse(s) {
+        return Ok(Some(v));
+    }
+    let text = std::str::from_utf8(s).map_err(|_| ())?;
+    match text.parse::<f64>() {
+        Ok(v) if v.is_nan() => Ok(None),
+        Ok(v) => Ok(Some(v)),
+        Err(_) => {
+            let t = text.trim_start_matches(['+', '-']);
+            if t.eq_ignore_ascii_case("nan") {
+                Ok(None)
+            } else {
+                Err(())
+            }
+        }
+    }
+}
+
+/// Clinger's fast path: a decimal with at most 18 significant digits and a power of ten within
+/// 10^±22 is exactly `mantissa * 10^e` or `mantissa / 10^-e`, one correctly rounded operation.
+/// `None` hands the text to the standard parser.
+#[inline]
+fn fast_parse(s: &[u8]) -> Option<f64> {
+    let mut i = 0;
+    let neg = match s.first()? {
+        b'-' => {
+            i = 1;
+            true
+        }
+        b'+' => {
+            i = 1;
+            false
+        }
+        _ => false,
+    };
+    let mut mant: u64 = 0;
+    let mut exp: i32 = 0;
+    let mut any = false;
+    while let Some(&c) = s.get(i) {
+        if !c.is_ascii_digit() {
+            break;
+        }
+        if mant >= 100_000_000_000_000_000 {
+            return None;
+        }
+        mant = mant * 10 + u64::from(c - b'0');
+        any = true;
+        i += 1;
+    }
+    if s.get(i) == Some(&b'.') {
+        i += 1;
+        while let Some(&c) = s.get(i) {
+            if !c.is_ascii_digit() {
+                break;
+            }
+            if mant >= 100_000_000_000_000_000 {
+                return None;
+            }
+            mant = mant * 10 + u64::from(c - b'0');
+            exp -= 1;
+            any = true;
+            i += 1;
+        }
+    }
+    if !any {
+        return None;
+    }
+    if let Some(&c) = s.get(i) {
+        if c | 0x20 != b'e' {
+            return None;
+        }
+        i += 1;
+        let eneg = match s.get(i) {
+            Some(b'-') => {
+                i += 1;
+                true
+            }
+            Some(b'+') => {
+                i += 1;
+                false
+            }
+            _ => false,
+        };
+        let start = i;
+        let mut e: i32 = 0;
+        while let Some(&c) = s.get(i) {
+            if !c.is_ascii_digit() || e > 1000 {
+                return None;
+            }
+            e = e * 10 + i32::from(c - b'0');
+            i += 1;
+        }
+        if i == start {
+            return None;
+        }
+        exp += if eneg { -e } else { e };
+    }
+    if mant > 1 << 53 {
+        return None;
+    }
+    let m = mant as f64;
+    let v = if exp == 0 {
+        m
+    } else if (-22..0).contains(&exp) {
+        m / POW10[(-exp) as usize]
+    } else if (1..=22).contains(&exp) {
+        m * POW10[exp as usize]
+    } else if mant == 0 {
+        0.0
+    } else {
+        return None;
+    };
+    Some(if neg { -v } else { v })
+}
+
+// ---------------------------------------------------------------------------------------------
+// Reader
+
+/// Lines of a byte buffer, numbered from 1, without their line ending.
+struct Lines<'a> {
+    rest: &'a [u8],
+    eol: u8,
+    number: usize,
+}
+
+impl<'a> Iterator for Lines<'a> {
+    type Item = (usize, &'a [u8]);
+
+    fn next(&mut self) -> Option<(usize, &'a [u8])> {
+        if self.rest.is_empty() {
+            return None;
+        }
+        self.number += 1;
+        let (mut line, rest) = match self.rest.iter().position(|&b| b == self.eol) {
+            Some(i) => (&self.rest[..i], &self.rest[i + 1..]),
+            None => (self.rest, &self.rest[self.rest.len()..]),
+        };
+        self.rest = rest;
+        if let [head @ .., b'\r'] = line {
+            line = head;
+        }
+        Some((self.number, line))
+    }
+}
+
+/// Text of a header cell, trimmed; Latin-1 when it is not UTF-8.
+fn text(cell: &[u8]) -> String {
+    let cell = cell.trim_ascii();
+    match std::str::from_utf8(cell) {
+        Ok(s) => s.trim_matches('\0').trim().to_string(),
+        Err(_) => cell.iter().map(|&b| b as char).collect(),
+    }
+}
+
+/// At most 60 characters of a line, for messages.
+fn excerpt(line: &[u8]) -> String {
+    let t = text(line);
+    if t.chars().count() > 60 {
+        format!("{}…", t.chars().take(60).collect::<String>())
+    } else {
+        t
+    }
+}
+
+/// A "malformed" error about `path` at `line`.
+fn line_err(path: &Path, line: usize, msg: impl std::fmt::Display) -> Error {
+    Error::malformed(path, format!("line {line}: {msg}"))
+}
+
+fn is_blank(line: &[u8], sep: u8) -> bool {
+    line.iter().all(|&b| b == sep || b.is_ascii_whitespace())
+}
+
+struct Parser<'a> {
+    bytes: &'a [u8],
+    path: &'a Path,
+    warnings: Vec<String>,
+}
+
+impl<'a> Parser<'a> {
+    fn new(bytes: &'a [u8], path: &'a Path) -> Parser<'a> {
+        let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
+        Parser {
+            bytes,
+            path,
+            warnings: Vec::new(),
+        }
+    }
+
+    fn run(mut self) -> Result<(Trial, Vec<String>), Error> {
+        let bytes = self.bytes;
+        let path = self.path;
+        if bytes.iter().all(|b| b.is_ascii_whitespace()) {
+            return Err(Error::malformed(self.path, "empty file"));
+        }
+        let eol = if bytes.contains(&b'\n') { b'\n' } else { b'\r' };
+        let mut lines = Lines {
+            rest: bytes,
+            eol,
+            number: 0,
+        };
+
+        // Line 1: PathFileType.
+        let (_, l1) = lines.next().unwrap_or((1, b""));
+        if !text(l1).to_ascii_lowercase().starts_with("pathfiletype") {
+            return Err(line_err(
+                path,
+                1,
+                format!(
+                    "not a TRC file: expected `PathFileType`, found {:?}",
+                    excerpt(l1)
+                ),
+            ));
+        }
+        let sep = if l1.contains(&b'\t') {
+            b'\t'
+        } else if l1.contains(&b',') {
+            b','
+        } else {
+            b'\t'
+        };
+        let cells = |line: &'a [u8]| line.split(move |&b| b == sep);
+
+        // Lines 2 and 3: header names and values.
+        let (n2, l2) = lines.next().ok_or_else(|| {
+            line_err(path, 2, "file ends after line 1; expected the header names (DataRate, CameraRate, NumFrames, NumMarkers, Units, ...)")
+        })?;
+        let names: Vec<String> = cells(l2).map(text).filter(|s| !s.is_empty()).collect();
+        if !names.iter().any(|n| n.eq_ignore_ascii_case("DataRate")) {
+            return Err(line_err(
+                path,
+                n2,
+                format!(
+                    "expected the header names (DataRate, CameraRate, NumFrames, NumMarkers, Units, ...), found {:?}",
+                    excerpt(l2)
+                ),
+            ));
+        }
+        let (n3, l3) = lines.next().ok_or_else(|| {
+            line_err(
+                path,
+                3,
+                "file ends after line 2; expected the header values (DataRate, CameraRate, ...)",
+            )
+        })?;
+        let values: Vec<String> = cells(l3).map(text).filter(|s| !s.is_empty()).collect();
+        let field = |name: &str| -> Option<&str> {
+            names
+                .iter()
+                .position(|n| n.eq_ignore_ascii_case(name))
+                .and_then(|i| values.get(i))
+                .map(String::as_str)
+        };
+        let positive = |name: &str| -> Result<Option<f64>, Error> {
+            match field(name) {
+                None => Ok(None),
+                Some(v) => match v.parse::<f64>() {
+                    Ok(x) if x.is_finite() && x > 0.0 => Ok(Some(x)),
+                    _ => Err(line_err(
+                        path,
+                        n3,
+                        format!("{name} {v:?} is not a positive number"),
+                    )),
+                },
+            }
+        };
+        let rate = match positive("DataRate")? {
+            Some(r) => r,
+            None => match positive("CameraRate")? {
+                Some(r) => {
+                    self.warnings.push(format!(
+                        "line {n3}: no DataRate value; using CameraRate {r} Hz"
+                    ));
+                    r
+                }
+                None => return Err(line_err(path, n3, "no DataRate value (the point rate)")),
+            },
+        };
+        let units = match field("Units") {
+            Some(u) => LengthUnit::parse(u).ok_or_else(|| {
+                line_err(
+                    path,
+                    n3,
+                    format!("Units {u:?} is not a length unit linkfit knows (mm, cm, m)"),
+                )
+            })?,
+            None => {
+                self.warnings
+                    .push(format!("line {n3}: no Units value; assuming mm"));
+                LengthUnit::Mm
+            }
+        };
+        let count = |name: &str| -> Option<u64> {
+            field(name).and_then(|v| {
+                v.parse::<u64>().ok().or_else(|| {
+                    v.parse::<f64>()
+                        .ok()
+                        .filter(|x| x.fract() == 0.0 && *x >= 0.0 && *x < 1e15)
+                        .map(|x| x as u64)
+                })
+            })
+        };
+        let header_frames = count("NumFrames");
+        let header_markers = count("NumMarkers");
+
+        // Line 4: Frame#, Time, labels.
+        let (n4, l4) = lines.next().ok_or_else(|| {
+            line_err(
+                path,
+                4,
+                "file ends after line 3; expected the `Frame#  Time  labels...` line",
+            )
+        })?;
+        let label_cells: Vec<String> = cells(l4).map(text).collect();
+        if !label_cells
+            .first()
+            .is_some_and(|c| c.to_ascii_lowercase().starts_with("frame"))
+        {
+            return Err(line_err(
+                path,
+                n4,
+                format!(
+                    "expected the `Frame#  Time  labels...` line, found {:?}",
+                    excerpt(l4)
+                ),
+            ));
+        }
+        let mut labels = self.labels(&label_cells, n4);
+
+        // Skip the sub-header and blank lines up to the first data row.
+        let mut first_row = None;
+        for (n, line) in lines.by_ref() {
+            if is_blank(line, sep) {
+                continue;
+            }
+            let first = cells(line).next().unwrap_or(b"");
+            if let Ok(Some(_)) = parse_cell(first) {
+                first_row = Some((n, line));
+                break;
+            }
+        }
+        let Some((first_n, first_line)) = first_row else {
+            return Err(line_err(
+                path,
+                lines.number.max(n4),
+                "no data rows: the file ends in the header",
+            ));
+        };
+
+        // Memory bound: the sample array may not exceed 64 bytes per byte of file (a full
+        // row spends at least 3 bytes per 24-byte sample) plus 64 MiB.
+        let limit_samples = (bytes.len().saturating_mul(64) + (64 << 20)) / 24;
+        let remaining = bytes
+            .len()
+            .saturating_sub(first_line.as_ptr() as usize - bytes.as_ptr() as usize);
+        let est_rows = remaining / (first_line.len() + 1) + 1;
+        let est_rows = header_frames.map_or(est_rows, |h| est_rows.min(h as usize + 1));
+
+        let mut stride = labels.len();
+        let mut widest = 0usize;
+        let mut data: Vec<[f64; 3]> =
+            Vec::with_capacity(est_rows.saturating_mul(stride).min(limit_samples));
+        let mut row: Vec<[f64; 3]> = Vec::with_capacity(stride);
+        let mut n_rows = 0usize;
+        let mut first_frame = 0u32;
+        let mut frame_jump: Option<(usize, u64, f64)> = None;
+        let mut partial = 0usize;
+        let mut partial_line = 0usize;
+        let mut zeros = 0usize;
+        let mut zeros_line = 0usize;
+        let mut first_time: Option<f64> = None;
+        let mut last_time: Option<(usize, f64)> = None;
+
+        let rows = std::iter::once((first_n, first_line)).chain(lines.by_ref());
+        for (n, line) in rows {
+            let mut it = cells(line);
+            let frame_cell = it.next().unwrap_or(b"");
+            let frame = match parse_cell(frame_cell) {
+                Ok(Some(f)) => f,
+                _ if is_blank(line, sep) => continue,
+                _ => {
+                    return Err(line_err(
+                        path,
+                        n,
+                        format!(
+                            "expected a data row starting with a frame number, found {:?}",
+                            excerpt(line)
+                        ),
+                    ))
+                }
+            };
+            if n_rows == 0 {
+                if !(frame >= 0.0 && frame <= f64::from(u32::MAX) && frame.fract() == 0.0) {
+                    return Err(line_err(
+                        path,
+                        n,
+                        format!("first Frame# {frame} is not a frame number (0, 1, 2, ...)"),
+                    ));
+                }
+                first_frame = frame as u32;
+            } else if frame_jump.is_none() {
+                let expected = u64::from(first_frame) + n_rows as u64;
+                if frame != expected as f64 {
+                    frame_jump = Some((n, expected, frame));
+                }
+            }
+            let time = match it.next().map(parse_cell) {
+                None | Some(Ok(None)) => None,
+                Some(Ok(Some(t))) => Some(t),
+                Some(Err(())) => {
+                    return Err(line_err(path, n, "column 2: the Time cell is not a number"));
+                }
+            };
+            if let Some(t) = time {
+                if n_rows == 0 {
+                    first_time = Some(t);
+                } else {
+                    last_time = Some((n_rows, t));
+                }
+            }
+
+            row.clear();
+            let mut xyz = MISSING;
+            let mut comp = 0;
+            let mut eff = 0;
+            for (c, cell) in it.enumerate() {
+                let v = parse_cell(cell).map_err(|()| {
+                    line_err(
+                        path,
+                        n,
+                        format!("column {}: {:?} is not a number", c + 3, excerpt(cell)),
+                    )
+                })?;
+                if let Some(v) = v {
+                    xyz[comp] = v;
+                    eff = row.len() + 1;
+                }
+                comp += 1;
+                if comp == 3 {
+                    row.push(xyz);
+                    xyz = MISSING;
+                    comp = 0;
+                }
+            }
+            if comp > 0 {
+                row.push(xyz);
+            }
+            widest = widest.max(eff);
+            if eff > stride {
+                let new_stride = eff.max(stride * 2);
+                if (n_rows + 1).saturating_mul(new_stride) > limit_samples {
+                    return Err(self.too_big(n, n_rows + 1, eff));
+                }
+                data = restride(&data, n_rows, stride, new_stride);
+                stride = new_stride;
+            }
+            if (n_rows + 1).saturating_mul(stride) > limit_samples {
+                return Err(self.too_big(n, n_rows + 1, stride));
+            }
+            for p in &mut row[..eff] {
+                let present = p.iter().filter(|c| !c.is_nan()).count();
+                if present == 3 && *p == [0.0; 3] {
+                    zeros += 1;
+                    if zeros_line == 0 {
+                        zeros_line = n;
+                    }
+                    *p = MISSING;
+                } else if present != 3 {
+                    if present != 0 {
+                        partial += 1;
+                        if partial_line == 0 {
+                            partial_line = n;
+                        }
+                    }
+                    *p = MISSING;
+                }
+            }
+            data.extend_from_slice(&row[..eff]);
+            data.resize(data.len() + (stride - eff), MISSING);
+            n_rows += 1;
+        }
+
+        // Final marker count: labels plus unlabelled data columns.
+        let n_markers = labels.len().max(widest);
+        if stride != n_markers {
+            data = restride(&data, n_rows, stride, n_markers);
+        }
+        if n_markers > labels.len() {
+            let first = labels.len() + 1;
+            for k in labels.len()..n_markers {
+                labels.push(format!("Unlabel#{}", k + 1));
+            }
+            self.warnings.push(format!(
+                "{} marker(s) have data but no label on line {n4}; named Unlabel#{first}..Unlabel#{n_markers}",
+                n_markers - first + 1
+            ));
+        }
+
+        // Header versus data.
+        if let Some(h) = header_frames {
+            if h != n_rows as u64 {
+                self.warnings.push(format!(
+                    "line {n3}: NumFrames says {h} but the file has {n_rows} data rows; using the rows"
+                ));
+            }
+        }
+        if let Some(h) = header_markers {
+            if h != n_markers as u64 {
+                self.warnings.push(format!(
+                    "line {n3}: NumMarkers says {h} but the file has {n_markers} markers ({} labels, data for {widest}); using {n_markers}",
+                    label_cells.iter().skip(2).filter(|c| !c.is_empty()).count()
+                ));
+            }
+        }
+        if let Some((n, expected, found)) = frame_jump {
+            self.warnings.push(format!(
+                "line {n}: Frame# {found} where {expected} was expected; rows are taken in file order as consecutive frames"
+            ));
+        }
+        if partial > 0 {
+            self.warnings.push(format!(
+                "{partial} sample(s) have only one or two of X, Y, Z (first on line {partial_line}); read as missing"
+            ));
+        }
+        if zeros > 0 {
+            self.warnings.push(format!(
+                "{zeros} sample(s) are exactly (0, 0, 0) (first on line {zeros_line}); read as missing"
+            ));
+        }
+        if let (Some(t0), Some((i, t1))) = (first_time, last_time) {
+            let dt = (t1 - t0) / i as f64;
+            if !(dt * rate - 1.0).abs().le(&0.01) {
+                self.warnings.push(format!(
+                    "the Time column advances {dt:.6} s per frame ({:.6} Hz) but DataRate is {rate} Hz; using DataRate",
+                    1.0 / dt
+                ));
+            }
+        }
+        for (i, l) in labels.iter().enumerate() {
+            if let Some(j) = labels[..i].iter().position(|o| o == l) {
+                self.warnings.push(format!(
+                    "label {l:?} is used by markers {} and {}",
+                    j + 1,
+                    i + 1
+                ));
+            }
+        }
+
+        if units != LengthUnit::M {
+            let f = per_metre(units);
+            for p in &mut data {
+                p[0] /= f;
+                p[1] /= f;
+                p[2] /= f;
+            }
+        }
+        let markers = Markers::from_raw_metres(labels, n_rows, data);
+        let trial = Trial {
+            source: self.path.display().to_string(),
+            format: Format::Trc,
+            point_rate_hz: rate,
+            first_frame,
+            units,
+            markers,
+            analog: None,
+            force_platforms: Vec::new(),
+            events: Vec::new(),
+        };
+        Ok((trial, self.warnings))
+    }
+
+    /// Labels of line 4 (its cells after `Frame#` and `Time`).
+    fn labels(&mut self, cells: &[String], line: usize) -> Vec<String> {
+        let named: Vec<(usize, &String)> = cells
+            .iter()
+            .enumerate()
+            .skip(2)
+            .filter(|(_, c)| !c.is_empty())
+            .collect();
+        let canonical = named.iter().all(|(i, _)| (i - 2) % 3 == 0);
+        if !canonical {
+            return named.into_iter().map(|(_, c)| c.clone()).collect();
+        }
+        let n = named.last().map_or(0, |(i, _)| (i - 2) / 3 + 1);
+        let mut labels: Vec<String> = (0..n).map(|k| format!("Unlabel#{}", k + 1)).collect();
+        for (i, c) in named {
+            labels[(i - 2) / 3] = c.clone();
+        }
+        let blank = n - cells.iter().skip(2).filter(|c| !c.is_empty()).count();
+        if blank > 0 {
+            self.warnings.push(format!(
+                "line {line}: {blank} marker(s) have a blank label; named Unlabel#N after their column"
+            ));
+        }
+        labels
+    }
+
+    fn too_big(&self, line: usize, rows: usize, markers: usize) -> Error {
+        line_err(
+            self.path,
+
+            line,
+            format!(
+                "{rows} rows × {markers} markers would need more memory than a file of {} bytes can justify",
+                self.bytes.len()
+            ),
+        )
+    }
+}
+
+/// Copies a frame-major array of `n_rows` rows from `old` to `new` samples per row
+/// (padding with missing samples or dropping trailing ones, which are all missing).
+fn restride(data: &[[f64; 3]], n_rows: usize, old: usize, new: usize) -> Vec<[f64; 3]> {
+    let mut out = Vec::with_capacity(n_rows * new);
+    for r in 0..n_rows {
+        let src = &data[r * old..(r + 1) * old];
+        let keep = old.min(new);
+        out.extend_from_slice(&src[..keep]);
+        out.resize(out.len() + (new - keep), MISSING);
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector3;
+
+    fn p() -> &'static Path {
+        Path::new("test.trc")
+    }
+
+    fn read_str(s: &str) -> (Trial, Vec<String>) {
+        match parse(s.as_bytes(), p()) {
+            Ok(r) => r,
+            Err(e) => panic!("{e}"),
+        }
+    }
+
+    fn read_err(s: &str) -> String {
+        match parse(s.as_bytes(), p()) {
+            Ok(_) => panic!("expected an error"),
+            Err(e) => e.to_string(),
+        }
+    }
+
+    const HEAD: &str = "PathFileType\t4\t(X/Y/Z)\tx.trc\n\
+        DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame\tOrigNumFrames\n";
+
+    fn close(a: Option<Vector3<f64>>, b: [f64; 3]) -> bool {
+        a.is_some_and(|a| (0..3).all(|i| (a[i] - b[i]).abs() <= 1e-12 * b[i].abs().max(1.0)))
+    }
+
+    #[test]
+    fn reads_opensim_example_with_blanks_and_nan_cases() {
+        let s = format!(
+            "{HEAD}100\t100\t3\t2\tm\t100\t1\t3\n\
+             Frame#\tTime\tA\t\t\tB\t\t\n\
+             \t\tX1\tY1\tZ1\tX2\tY2\tZ2\n\
+             \n\
+             1\t0.01\t\t\t\t-0.152\t0.245\t-1.71\n\
+             2\t0.02\t-0.273\t0.0745\t-1.57\tNan\tnan\t NAN \n\
+             3\t0.03\t1e-2\t-2.5E+00\t.5\t1\t2\t3\n"
+        );
+        let (t, w) = read_str(&s);
+        assert!(w.is_empty(), "{w:?}");
+        assert_eq!(t.markers.labels(), ["A", "B"]);
+        assert_eq!(t.n_frames(), 3);
+        assert_eq!(t.first_frame, 1);
+        assert_eq!(t.units, LengthUnit::M);
+        assert_eq!(t.point_rate_hz, 100.0);
+        assert_eq!(t.markers.get(0, 0), None);
+        assert!(close(t.markers.get(0, 1), [-0.152, 0.245, -1.71]));
+        assert!(close(t.markers.get(1, 0), [-0.273, 0.0745, -1.57]));
+        assert_eq!(t.markers.get(1, 1), None);
+        assert!(close(t.markers.get(2, 0), [0.01, -2.5, 0.5]));
+    }
+
+    #[test]
+    fn millimetres_crlf_and_comma_separated() {
+        let tab = format!(
+            "{HEAD}200\t200\t2\t1\tmm\t200\t7\t2\nFrame#\tTime\tM\t\t\n\t\tX1\tY1\tZ1\n\n\
+             7\t0\t1000\t-250.5\t3\n8\t0.005\t1\t2\t3\n"
+        )
+        .replace('\n', "\r\n");
+        let (t, w) = read_str(&tab);
+        assert!(w.is_empty(), "{w:?}");
+        assert_eq!(t.units, LengthUnit::Mm);
+        assert_eq!(t.first_frame, 7);
+        assert!(close(t.markers.get(0, 0), [1.0, -0.2505, 0.003]));
+        let comma = tab.replace('\t', ",");
+        let (c, _) = read_str(&comma);
+        assert_eq!(c.markers, t.markers);
+        let cr_only = tab.replace("\r\n", "\r");
+        let (c, _) = read_str(&cr_only);
+        assert_eq!(c.markers, t.markers);
+        let cm = tab.replace("\tmm\t", "\tcm\t").replace(",mm,", ",cm,");
+        let (c, _) = read_str(&cm);
+        assert!(close(c.markers.get(0, 0), [10.0, -2.505, 0.03]));
+    }
+
+    #[test]
+    fn data_win_over_the_header_with_warnings() {
+        // NumFrames 1000 and NumMarkers 5 are wrong; a third, unlabelled marker has data;
+        // row 2 is short; one sample is partial; the header values have extra tabs; row 4 has
+        // an all-zero sample (missing) next to a sample with zeros in it (present).
+        let s = format!(
+            "{HEAD}  100\t\t100\t\t1000\t\t5\t\tmm\t100\t1\t1000\t\t\n\
+             Frame#\tTime\tA\t\t\tB\t\t\t\n\t\tX1\tY1\tZ1\tX2\tY2\tZ2\t\n\n\
+             1\t0\t1\t2\t3\t4\t5\t6\t7\t8\t9\t\n\
+             2\t0.01\t1\t2\n\
+             3\t0.02\t1\t2\t3\t\t\t\t\t\t\t\t\t\n\
+             4\t0.03\t0\t0\t0\t0\t0.0\t1\n"
+        );
+        let (t, w) = read_str(&s);
+        assert_eq!(t.n_frames(), 4);
+        assert_eq!(t.markers.labels(), ["A", "B", "Unlabel#3"]);
+        assert_eq!(t.markers.get(3, 0), None, "(0, 0, 0) is missing");
+        assert!(close(t.markers.get(3, 1), [0.0, 0.0, 0.001]));
+        assert!(close(t.markers.get(0, 2), [0.007, 0.008, 0.009]));
+        assert_eq!(t.markers.get(1, 0), None, "partial sample is missing");
+        assert_eq!(t.markers.get(1, 1), None);
+        assert_eq!(t.markers.get(2, 2), None);
+        assert!(close(t.markers.get(2, 0), [0.001, 0.002, 0.003]));
+        let all = w.join("\n");
+        assert!(all.contains("NumFrames says 1000"), "{all}");
+        assert!(all.contains("NumMarkers says 5"), "{all}");
+        assert!(all.contains("Unlabel#3"), "{all}");
+        assert!(all.contains("only one or two"), "{all}");
+        assert!(
+            all.contains("1 sample(s) are exactly (0, 0, 0) (first on line 10)"),
+            "{all}"
+        );
+        assert_eq!(w.len(), 5, "{all}");
+    }
+
+    #[test]
+    fn shifted_labels_are_taken_in_order() {
+        // OpenSim's std_walking files: one extra empty cell, two tabs between labels.
+        let s = format!(
+            "{HEAD}250\t250\t1\t2\tmm\t250\t1\t1\nFrame#\tTime\t\tP\t\tQ\t\t\n\
+             \t\t\tX1\tY1\tZ1\tX2\tY2\tZ2\n\n1\t0\t1\t2\t3\t4\t5\t6\n"
+        );
+        let (t, _) = read_str(&s);
+        assert_eq!(t.markers.labels(), ["P", "Q"]);
+        assert!(close(t.markers.get(0, 1), [0.004, 0.005, 0.006]));
+    }
+
+    #[test]
+    fn warns_on_time_rate_mismatch_and_frame_jumps() {
+        let s = format!(
+            "{HEAD}250\t250\t3\t1\tmm\t250\t1\t3\nFrame#\tTime\tA\t\t\n\t\tX1\tY1\tZ1\n\n\
+             1\t0\t1\t2\t3\n2\t0.04\t1\t2\t3\n4\t0.08\t1\t2\t3\n"
+        );
+        let (t, w) = read_str(&s);
+        assert_eq!(t.point_rate_hz, 250.0);
+        let all = w.join("\n");
+        assert!(all.contains("Time column advances 0.040000 s"), "{all}");
+        assert!(
+            all.contains("line 9: Frame# 4 where 3 was expected"),
+            "{all}"
+        );
+    }
+
+    #[test]
+    fn clear_errors_name_file_and_line() {
+        assert_eq!(read_err(""), "test.trc: empty file");
+        assert_eq!(read_err(" \n\t\r\n"), "test.trc: empty file");
+        let e = read_err("PathFileType\t4\t(X/Y/Z)\tBTK\t\nDataRate\tCameraRate\n");
+        assert!(
+            e.starts_with("test.trc: line 3: file ends after line 2"),
+            "{e}"
+        );
+        let e = read_err("hello\tworld\n");
+        assert!(e.contains("line 1: not a TRC file"), "{e}");
+        let e = read_err(&format!("{HEAD}100\t100\t1\t1\tmm\t100\t1\t1\n"));
+        assert!(e.contains("line 4: file ends after line 3"), "{e}");
+        let e = read_err(&format!(
+            "{HEAD}100\t100\t1\t1\tmm\t100\t1\t1\nFrame#\tTime\tA\n\t\tX1\tY1\tZ1\n"
+        ));
+        assert!(e.contains("no data rows"), "{e}");
+        let e = read_err(&format!(
+            "{HEAD}100\t100\t1\t1\tmm\t100\t1\t1\nFrame#\tTime\tA\n\t\tX1\tY1\tZ1\n\n1\t0\t1\t2x\t3\n"
+        ));
+        assert_eq!(
+            e, "test.trc: line 7: column 4: \"2x\" is not a number",
+            "{e}"
+        );
+        let e = read_err(&format!(
+            "{HEAD}100\t100\t1\t1\tinch\t100\t1\t1\nFrame#\tTime\tA\n"
+        ));
+        assert!(e.contains("line 3: Units \"inch\""), "{e}");
+        let e = read_err(&format!(
+            "{HEAD}zero\t100\t1\t1\tmm\t100\t1\t1\nFrame#\tTime\tA\n"
+        ));
+        assert!(
+            e.contains("line 3: DataRate \"zero\" is not a positive number"),
+            "{e}"
+        );
+        let e = read_err(&format!(
+            "{HEAD}100\t100\t1\t1\tmm\t100\t1\t1\nFrame#\tTime\tA\n\t\tX1\tY1\tZ1\n1\t0\t1\t2\t3\nend of data\n"
+        ));
+        assert!(e.contains("line 7: expected a data row"), "{e}");
+        let e = read_err(&format!(
+            "{HEAD}100\t100\t1\t1\tmm\t100\t1\t1\nFrame#\tTime\tA\n1.5\t0\t1\t2\t3\n"
+        ));
+        assert!(e.contains("line 5: first Frame# 1.5"), "{e}");
+    }
+
+    #[test]
+    fn header_claims_do_not_allocate() {
+        let s = format!(
+            "{HEAD}100\t100\t1000000000\t1000000000\tmm\t100\t1\t1000000000\nFrame#\tTime\tA\n1\t0\t1\t2\t3\n"
+        );
+        let (t, w) = read_str(&s);
+        assert_eq!((t.n_frames(), t.markers.n_markers()), (1, 1));
+        assert_eq!(w.len(), 2);
+        // Many short rows plus one very wide row: refused, not allocated.
+        let mut s = format!("{HEAD}100\t100\t1\t1\tmm\t100\t1\t1\nFrame#\tTime\tA\n");
+        for i in 0..200_000 {
+            s.push_str(&format!("{}\t0\n", i + 1));
+        }
+        s.push_str("200001\t0");
+        s.push_str(&"\t1".repeat(3_000_000));
+        s.push('\n');
+        let e = read_err(&s);
+        assert!(e.contains("would need more memory"), "{e}");
+    }
+
+    #[test]
+    fn fast_parse_agrees_with_std() {
+        let cases = [
+            "0",
+            "-0",
+            "1",
+            "246.329",
+            "-29.647",
+            "1e-2",
+            "-2.73E-01",
+            "1.77E+00",
+            ".5",
+            "5.",
+            "+3.25",
+            "0.000000001",
+            "123456789012345678",
+            "9007199254740993",
+            "1e22",
+            "1e23",
+            "4.9e-324",
+            "1.7976931348623157e308",
+            "0.1",
+            "0.30000000000000004",
+            "1234.5678901234567",
+            "00012.5000",
+            "-1009.526917",
+        ];
+        for c in cases {
+            let want: f64 = c.parse().unwrap();
+            let got = parse_cell(c.as_bytes()).unwrap().unwrap();
+            assert_eq!(got.to_bits(), want.to_bits(), "{c}");
+        }
+        // Pseudo-random decimals as TRC writers print them.
+        let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
+        for _ in 0..20_000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let v = (x % 4_000_000_000) as f64 / 1e6 - 2000.0;
+            let s = format!("{v:.6}");
+            let want: f64 = s.parse().unwrap();
+            assert_eq!(
+                parse_cell(s.as_bytes()).unwrap().unwrap().to_bits(),
+                want.to_bits()
+            );
+        }
+        for bad in ["x", "1.2.3", "1e", "--1", "e5", ".", "1,5"] {
+            assert!(parse_cell(bad.as_bytes()).is_err(), "{bad}");
+        }
+        for nan in ["NaN", "nan", "NAN", "-nan", "  NaN", ""] {
+            assert_eq!(parse_cell(nan.as_bytes()), Ok(None), "{nan:?}");
+        }
+    }
+
+    #[test]
+    fn numbers_are_written_with_twelve_significant_digits() {
+        let s = |v: f64| {
+            let mut b = Vec::new();
+            push_number(&mut b, v);
+            String::from_utf8(b).unwrap()
+        };
+        assert_eq!(s(246.329), "246.329");
+        assert_eq!(s(-0.0517), "-0.0517");
+        assert_eq!(s(0.0), "0");
+        assert_eq!(s(-0.0), "0");
+        assert_eq!(s(1000.0), "1000");
+        assert_eq!(s(0.001), "0.001");
+        assert_eq!(s(0.246329 * 1000.0), "246.329");
+        assert_eq!(s(1.0 / 3.0), "0.333333333333");
+        assert_eq!(s(-1234.56789012345), "-1234.56789012");
+        assert_eq!(s(1.5e-5), "1.5e-5");
+        assert_eq!(s(-1e-7 * 1000.0), "-1e-4");
+        assert_eq!(s(2e15), "2e15");
+        let mut x: u64 = 12345;
+        for _ in 0..20_000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let v = f64::from_bits(x) % 1e6;
+            if !v.is_finite() {
+                continue;
+            }
+            let back: f64 = s(v).parse().unwrap();
+            assert!(
+                (back - v).abs() <= 5e-12 * v.abs(),
+                "{v} written as {}",
+                s(v)
+            );
+        }
+    }
+
+    #[test]
+    fn write_then_read_round_trips() {
+        let labels = vec!["A".to_string(), "B, with comma".to_string()];
+        let mut m = Markers::new(labels, 4);
+        m.set(0, 0, Some(Vector3::new(0.246329, -0.029647, 1.5)));
+        m.set(1, 1, Some(Vector3::new(-1e-7, 12.345678901234, 0.0)));
+        m.set(3, 0, Some(Vector3::new(1.0 / 3.0, 2.0 / 3.0, -1.0)));
+        let mut t = Trial::from_markers(m, 119.88012);
+        t.first_frame = 23;
+        for units in [LengthUnit::Mm, LengthUnit::M, LengthUnit::Cm] {
+            t.units = units;
+            let mut buf = Vec::new();
+            write_to(&mut buf, &t, "x.trc").unwrap();
+            let (r, w) = parse(&buf, p()).unwrap();
+            assert!(w.is_empty(), "{w:?}");
+            assert_eq!(r.units, units);
+            assert_eq!(r.first_frame, 23);
+            assert_eq!(r.point_rate_hz, 119.88012);
+            assert_eq!(r.markers.labels(), t.markers.labels());
+            for f in 0..4 {
+                for k in 0..2 {
+                    match (t.markers.get(f, k), r.markers.get(f, k)) {
+                        (None, None) => {}
+                        (Some(a), Some(b)) => {
+                            assert!((a - b).norm() <= 1e-11 * a.norm().max(1e-3), "{a} {b}")
+                        }
+                        (a, b) => panic!("frame {f} marker {k}: {a:?} vs {b:?}"),
+                    }
+                }
+            }
+        }
+        let text = {
+            let mut buf = Vec::new();
+            t.units = LengthUnit::Mm;
+            write_to(&mut buf, &t, "x.trc").unwrap();
+            String::from_utf8(buf).unwrap()
+        };
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines[0], "PathFileType\t4\t(X/Y/Z)\tx.trc");
+        assert_eq!(lines[2], "119.88012\t119.88012\t4\t2\tmm\t119.88012\t23\t4");
+        assert_eq!(lines[3], "Frame#\tTime\tA\t\t\tB, with comma\t\t");
+        assert_eq!(lines[4], "\t\tX1\tY1\tZ1\tX2\tY2\tZ2");
+        assert_eq!(lines[5], "");
+        assert_eq!(lines[6], "23\t0\t246.329\t-29.647\t1500\t\t\t");
+        assert_eq!(
+            lines[7],
+            "24\t0.00834166665833\t\t\t\t-1e-4\t12345.6789012\t0"
+        );
+        assert_eq!(lines[8], "25\t0.0166833333167\t\t\t\t\t\t");
+    }
+
+    #[test]
+    fn refuses_to_write_empty_trials() {
+        let t = Trial::from_markers(Markers::new(vec!["A".into()], 0), 100.0);
+        assert!(write_to(&mut Vec::new(), &t, "x").is_err());
+        let t = Trial::from_markers(Markers::new(vec!["A".into()], 1), f64::NAN);
+        assert!(write_to(&mut Vec::new(), &t, "x").is_err());
+    }
+}

@@ -1,0 +1,127 @@
+//! The output files of Step 3: `poses.csv` and `angles.csv` over the [`Kinematics`]
+//! (anatomical frames, or the link frames with `--tentative`), with the clinical angle columns,
+//! and the `step3` object of `summary.json`.
+
+use std::io::Write;
+
+use serde_json::{json, Map, Value};
+
+use super::number::{push_fixed, push_u64};
+use linkfit_core::estimate::{EulerAngles, Fit, FrameKind, Kinematics, Sequence};
+
+/// Decimals of angles in degrees.
+const DEG_DECIMALS: u32 = 6;
+
+/// `xyz` or `isb`.
+pub fn sequence_name(seq: Sequence) -> &'static str {
+    match seq {
+        Sequence::Xyz => "xyz",
+        Sequence::Zxy => "isb",
+    }
+}
+
+/// The fit with its link poses replaced by the kinematics' poses, for `poses.csv`.
+pub fn fit_with_kinematic_poses(fit: &Fit, kin: &Kinematics) -> Fit {
+    let mut view = fit.clone();
+    for (s, k) in view.segments.iter_mut().zip(&kin.segments) {
+        s.link = k.poses.clone();
+    }
+    view
+}
+
+/// Writes `angles.csv` of the kinematics: `frame,time_s`, `<seg>_phi,_theta,_psi` of every
+/// segment's posture (global), `<joint>_phi,_theta,_psi` of every joint's relative posture, in
+/// the kinematics' sequence (x-y-z: phi about x, theta about y, psi about z; ISB z-x-y: phi
+/// about z, theta about x, psi about y), then the clinical columns of every joint with a kind
+/// (`<joint>_flexion`, `_adduction`, `_internal_rotation`; ankles `_dorsiflexion`,
+/// `_inversion`, `_internal_rotation`; signs in [`linkfit_core::estimate::angles`]). Degrees; missing
+/// postures leave empty fields.
+pub fn kinematics_angles_csv(
+    fit: &Fit,
+    kin: &Kinematics,
+    w: &mut impl Write,
+) -> std::io::Result<()> {
+    let mut head = String::from("frame,time_s");
+    for name in kin
+        .segments
+        .iter()
+        .map(|s| &s.name)
+        .chain(kin.joints.iter().map(|j| &j.name))
+    {
+        for a in ["phi", "theta", "psi"] {
+            head.push_str(&format!(",{name}_{a}"));
+        }
+    }
+    for j in &kin.joints {
+        for c in j.clinical_columns() {
+            head.push(',');
+            head.push_str(&c);
+        }
+    }
+    head.push('\n');
+    w.write_all(head.as_bytes())?;
+    let deg = 180.0 / std::f64::consts::PI;
+    let mut buf = Vec::with_capacity(1 << 16);
+    let push3 = |buf: &mut Vec<u8>, v: Option<[f64; 3]>| match v {
+        Some(v) => {
+            for x in v {
+                buf.push(b',');
+                push_fixed(buf, x * deg, DEG_DECIMALS);
+            }
+        }
+        None => buf.extend_from_slice(b",,,"),
+    };
+    for t in 0..fit.n_frames {
+        push_u64(&mut buf, fit.first_frame as u64 + t as u64);
+        buf.push(b',');
+        push_fixed(&mut buf, fit.time_s(t), 6);
+        for s in &kin.segments {
+            let e = s.poses.poses[t].map(|p| EulerAngles::of(&p.rotation, kin.sequence));
+            push3(&mut buf, e.map(|e| [e.phi, e.theta, e.psi]));
+        }
+        for j in &kin.joints {
+            push3(&mut buf, j.euler[t].map(|e| [e.phi, e.theta, e.psi]));
+        }
+        for j in kin.joints.iter().filter(|j| j.kind.is_some()) {
+            push3(&mut buf, j.clinical(t, kin.sequence));
+        }
+        buf.push(b'\n');
+        if buf.len() > 1 << 15 {
+            w.write_all(&buf)?;
+            buf.clear();
+        }
+    }
+    w.write_all(&buf)
+}
+
+/// The `step3` object of `summary.json`: which frames (`"anatomical"` or `"tentative"`), the
+/// angle sequence, every segment's tentative→anatomical transform (origin in m and posture rows,
+/// in the link frame), and the hip regressions with their distance to Step 2's centre.
+pub fn step3_json(kin: &Kinematics) -> Value {
+    let mut transforms = Map::new();
+    for s in &kin.segments {
+        if let Some(tr) = &s.transform {
+            let r = &tr.rotation;
+            transforms.insert(
+                s.name.clone(),
+                json!({
+                    "origin_m": [tr.origin.x, tr.origin.y, tr.origin.z],
+                    "rotation_rows": [
+                        [r[(0, 0)], r[(0, 1)], r[(0, 2)]],
+                        [r[(1, 0)], r[(1, 1)], r[(1, 2)]],
+                        [r[(2, 0)], r[(2, 1)], r[(2, 2)]],
+                    ],
+                }),
+            );
+        }
+    }
+    json!({
+        "frames": match kin.frames {
+            FrameKind::Anatomical => "anatomical",
+            FrameKind::Tentative => "tentative",
+        },
+        "angles": sequence_name(kin.sequence),
+        "anatomical_transforms": transforms,
+        "hip_regressions": kin.regressions,
+    })
+}

@@ -1,0 +1,159 @@
+//! `poses.csv`, `angles.csv` and the trials behind `joint_centres.trc` and `vmarkers.trc`.
+
+use std::io::Write;
+
+use nalgebra::Vector3;
+
+use super::number::{push_fixed, push_u64};
+use linkfit_core::estimate::{EulerAngles, Fit, Sequence};
+use linkfit_data::trial::{LengthUnit, Markers, Trial};
+
+/// Decimals of positions in metres (micrometres).
+const POS_DECIMALS: u32 = 6;
+/// Decimals of posture-matrix entries.
+const ROT_DECIMALS: u32 = 9;
+/// Decimals of angles in degrees.
+const DEG_DECIMALS: u32 = 6;
+/// Decimals of times in seconds.
+const TIME_DECIMALS: u32 = 6;
+
+fn push_frame_time(buf: &mut Vec<u8>, fit: &Fit, t: usize) {
+    push_u64(buf, fit.first_frame as u64 + t as u64);
+    buf.push(b',');
+    push_fixed(buf, fit.time_s(t), TIME_DECIMALS);
+}
+
+/// Writes `poses.csv`: `frame,time_s`, then per segment `<seg>_ox,<seg>_oy,<seg>_oz` (link
+/// origin, m, global) and `<seg>_r11 ... <seg>_r33` (the posture A, row-major). A segment
+/// without a pose in a frame has empty fields there. `frame` is the file's frame number.
+pub fn poses_csv(fit: &Fit, w: &mut impl Write) -> std::io::Result<()> {
+    let mut head = String::from("frame,time_s");
+    for s in &fit.segments {
+        for c in ["ox", "oy", "oz"] {
+            head.push_str(&format!(",{}_{c}", s.name));
+        }
+        for i in 1..=3 {
+            for j in 1..=3 {
+                head.push_str(&format!(",{}_r{i}{j}", s.name));
+            }
+        }
+    }
+    head.push('\n');
+    w.write_all(head.as_bytes())?;
+    let mut buf = Vec::with_capacity(1 << 16);
+    for t in 0..fit.n_frames {
+        push_frame_time(&mut buf, fit, t);
+        for s in &fit.segments {
+            match &s.link.poses[t] {
+                Some(p) => {
+                    for k in 0..3 {
+                        buf.push(b',');
+                        push_fixed(&mut buf, p.origin[k], POS_DECIMALS);
+                    }
+                    for i in 0..3 {
+                        for j in 0..3 {
+                            buf.push(b',');
+                            push_fixed(&mut buf, p.rotation[(i, j)], ROT_DECIMALS);
+                        }
+                    }
+                }
+                None => buf.extend_from_slice(&[b','; 12]),
+            }
+        }
+        buf.push(b'\n');
+        if buf.len() > 1 << 15 {
+            w.write_all(&buf)?;
+            buf.clear();
+        }
+    }
+    w.write_all(&buf)
+}
+
+/// Writes `angles.csv`: `frame,time_s`, then `<seg>_phi,<seg>_theta,<seg>_psi` for every
+/// segment's link posture (global) and `<joint>_phi,_theta,_psi` for every joint's relative
+/// posture `A_parent^T A_child`, x-y-z Euler angles in degrees. Missing postures leave empty
+/// fields. These are angles of the tentative frames (Step 1), not anatomical angles.
+pub fn angles_csv(fit: &Fit, w: &mut impl Write) -> std::io::Result<()> {
+    let mut head = String::from("frame,time_s");
+    for name in fit
+        .segments
+        .iter()
+        .map(|s| &s.name)
+        .chain(fit.joints.iter().map(|j| &j.name))
+    {
+        for a in ["phi", "theta", "psi"] {
+            head.push_str(&format!(",{name}_{a}"));
+        }
+    }
+    head.push('\n');
+    w.write_all(head.as_bytes())?;
+    let mut buf = Vec::with_capacity(1 << 16);
+    let deg = 180.0 / std::f64::consts::PI;
+    for t in 0..fit.n_frames {
+        push_frame_time(&mut buf, fit, t);
+        let segs = fit
+            .segments
+            .iter()
+            .map(|s| s.link.poses[t].map(|p| p.rotation));
+        let joints = fit.joints.iter().map(|j| {
+            match (
+                fit.segments[j.parent].link.poses[t],
+                fit.segments[j.child].link.poses[t],
+            ) {
+                (Some(u), Some(l)) => Some(u.rotation.tr_mul(&l.rotation)),
+                _ => None,
+            }
+        });
+        for a in segs.chain(joints) {
+            match a {
+                Some(a) => {
+                    let e = EulerAngles::of(&a, Sequence::Xyz);
+                    for v in [e.phi, e.theta, e.psi] {
+                        buf.push(b',');
+                        push_fixed(&mut buf, v * deg, DEG_DECIMALS);
+                    }
+                }
+                None => buf.extend_from_slice(b",,,"),
+            }
+        }
+        buf.push(b'\n');
+        if buf.len() > 1 << 15 {
+            w.write_all(&buf)?;
+            buf.clear();
+        }
+    }
+    w.write_all(&buf)
+}
+
+fn trial_of(fit: &Fit, labels: Vec<String>, samples: Vec<Option<Vector3<f64>>>) -> Trial {
+    let markers = Markers::from_samples(labels, fit.n_frames, samples);
+    let mut t = Trial::from_markers(markers, fit.point_rate_hz);
+    t.first_frame = fit.first_frame;
+    t.units = LengthUnit::Mm;
+    t.source = format!("linkfit fit of {}", fit.source);
+    t
+}
+
+/// The joint-centre trajectories as a trial (labels = joint names; positions m, global;
+/// written in mm).
+pub fn joint_centre_trial(fit: &Fit) -> Trial {
+    let labels = fit.joints.iter().map(|j| j.name.clone()).collect();
+    let samples = (0..fit.n_frames)
+        .flat_map(|t| fit.joints.iter().map(move |j| j.centres[t]))
+        .collect();
+    trial_of(fit, labels, samples)
+}
+
+/// The v-marker trajectories as a trial (labels = marker labels; positions m, global;
+/// written in mm).
+pub fn vmarker_trial(fit: &Fit) -> Trial {
+    let labels = fit.vmarkers.iter().map(|v| v.label.clone()).collect();
+    let samples = (0..fit.n_frames)
+        .flat_map(|t| {
+            fit.vmarkers
+                .iter()
+                .map(move |v| v.position(&fit.segments[v.segment].link, t))
+        })
+        .collect();
+    trial_of(fit, labels, samples)
+}

@@ -1,0 +1,101 @@
+//! The short human summary of a fit that `linkfit fit` prints.
+
+use std::fmt::Write;
+
+use linkfit_core::estimate::Fit;
+
+/// The summary: joints (residual RMS in mm, condition, frames used), segment lengths,
+/// v-marker errors per marker and per segment (mean ± SD and mean ± variance in cm, as the
+/// paper prints them), missing frames and warnings.
+pub fn summary_text(fit: &Fit) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{}: model {}, {} frames at {} Hz",
+        if fit.source.is_empty() {
+            "trial"
+        } else {
+            &fit.source
+        },
+        fit.model,
+        fit.n_frames,
+        fit.point_rate_hz
+    );
+    let methods: Vec<String> = fit
+        .segments
+        .iter()
+        .map(|g| format!("{} {}", g.name, g.method.as_str()))
+        .collect();
+    let _ = writeln!(s, "tentative frames: {}", methods.join(", "));
+    let _ = writeln!(s, "\njoint    residual RMS   condition   frames used");
+    for j in &fit.joints {
+        let sol = &j.solution;
+        let cond = sol
+            .condition
+            .map_or("inf".to_string(), |c| format!("{c:.1}"));
+        let _ = writeln!(
+            s,
+            "{:<8} {:>9.2} mm   {:>9}   {:>6}{}",
+            j.name,
+            sol.residual_rms_m * 1e3,
+            cond,
+            sol.frames_used,
+            if sol.undetermined.is_some() {
+                "   (undetermined direction fixed, see warnings)"
+            } else {
+                ""
+            }
+        );
+    }
+    let _ = writeln!(s, "\nsegment  length");
+    for g in &fit.segments {
+        match g.length_m {
+            Some(l) => {
+                let _ = writeln!(s, "{:<8} {:.1} cm", g.name, l * 100.0);
+            }
+            None => {
+                let _ = writeln!(s, "{:<8} -", g.name);
+            }
+        }
+    }
+    if !fit.vmarkers.is_empty() {
+        let _ = writeln!(
+            s,
+            "\nv-marker error (cm)  mean ± SD       mean ± variance   max"
+        );
+        for v in &fit.vmarkers {
+            let st = &v.stats;
+            let _ = writeln!(
+                s,
+                "{:<8} {:<10} {:.3} ± {:.3}   {:.3} ± {:.3}     {:.3}",
+                v.label,
+                fit.segments[v.segment].name,
+                st.mean_m * 100.0,
+                st.sd_m * 100.0,
+                st.mean_m * 100.0,
+                st.variance_m2 * 1e4,
+                st.max_m * 100.0
+            );
+        }
+        for (g, st) in fit.segments.iter().zip(&fit.segment_vmarker_stats) {
+            let _ = writeln!(
+                s,
+                "{:<8} {:<10} {:.3} ± {:.3}   {:.3} ± {:.3}     {:.3}",
+                "all",
+                g.name,
+                st.mean_m * 100.0,
+                st.sd_m * 100.0,
+                st.mean_m * 100.0,
+                st.variance_m2 * 1e4,
+                st.max_m * 100.0
+            );
+        }
+    }
+    if !fit.warnings.is_empty() {
+        let _ = writeln!(s, "\nwarnings:");
+        for w in &fit.warnings {
+            let _ = writeln!(s, "  - {w}");
+        }
+    }
+    s
+}

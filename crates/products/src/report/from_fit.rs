@@ -1,0 +1,255 @@
+//! The adapter from a fit to the report's plain data: [`ReportData::from_fitted`] (a
+//! [`Fitted`] trial of the pipeline) and [`ReportData::from_fit`] (its parts).
+//!
+//! Everything is copied over all frames of the trial (the page decimates for display and says
+//! so): markers with their segment, v-marker trajectories `O_k(t) + A_k(t) v_i`, joint centres
+//! `j_n(t)`, link poses, v-marker error series with statistics over the whole trial, joint
+//! angles then every link's posture in the lab (chosen by [`crate::export::angles`], as in the
+//! `.mot`), joint diagnostics with their warnings, and every frame a segment could not be
+//! estimated in, with its reason. Lengths in metres, angles in degrees.
+//!
+//! With the kinematics of Step 3 the link poses (the replay's local axes) are the anatomical
+//! poses and the joint angles the clinical ones (`hip_flexion`, ..., `ankle_dorsiflexion`, ...);
+//! without, the tentative link poses of Steps 1–2 and the x-y-z Euler angles of their relative
+//! postures. [`ReportData::frames`] says which.
+
+use super::data::{
+    AngleSeries, ErrorSeries, JointCentreSeries, JointInfo, LinkPose, LinkPoseSeries, PointSeries,
+    ReportData, SegmentInfo, UnestimatedFrame,
+};
+use crate::export::angles::{AngleSource, AngleTrack};
+use linkfit_core::estimate::{Fit, FrameChoice, Kinematics, Pose, SegmentFrames, Sequence};
+use linkfit_core::Fitted;
+use linkfit_data::model::Model;
+use linkfit_data::trial::Trial;
+
+fn arr(v: &nalgebra::Vector3<f64>) -> [f64; 3] {
+    [v.x, v.y, v.z]
+}
+
+fn link_pose(p: &Pose) -> LinkPose {
+    let a = &p.rotation;
+    LinkPose {
+        origin: arr(&p.origin),
+        rotation: [0, 1, 2, 3, 4, 5, 6, 7, 8].map(|i| a[(i / 3, i % 3)]),
+    }
+}
+
+/// The Euler components' names of `seq`, by axis (rotating axes).
+fn euler_components(seq: Sequence) -> [String; 3] {
+    match seq {
+        Sequence::Xyz => ["φ about x", "θ about y'", "ψ about z''"],
+        Sequence::Zxy => ["φ about z", "θ about x'", "ψ about y''"],
+    }
+    .map(String::from)
+}
+
+impl ReportData {
+    /// The report of a fitted trial of the pipeline: [`ReportData::from_fit`] of its trial,
+    /// model, fit and kinematics. The skin grid is not computed here (see
+    /// [`linkfit_core::skin::analyse_fitted`] and [`crate::skin::output::report_grid`]).
+    pub fn from_fitted(f: &Fitted) -> ReportData {
+        ReportData::from_fit(&f.trial, &f.model, &f.fit, f.kinematics.as_ref())
+    }
+
+    /// The report of `fit`, a fit of `trial` (labels already the model's) to `model`, with its
+    /// Step 3 `kinematics` when there are (anatomical link poses, clinical angles).
+    ///
+    /// Markers of the trial that belong to no segment of the model are left out; the trial's
+    /// name is the file name of its source. Warnings that name no joint (fragile triads,
+    /// missing frames, unused cluster markers) are listed with the joint whose parent or child
+    /// segment they concern, so that every warning appears in the joints table.
+    pub fn from_fit(
+        trial: &Trial,
+        model: &Model,
+        fit: &Fit,
+        kinematics: Option<&Kinematics>,
+    ) -> ReportData {
+        let name = std::path::Path::new(&trial.source)
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .filter(|n| !n.is_empty())
+            .unwrap_or_else(|| "in-memory trial".to_string());
+        // Say so when the fit overrode the model's tentative-frame method.
+        let overridden: Vec<&str> = model
+            .segments
+            .iter()
+            .zip(&fit.segments)
+            .filter(|(m, f)| {
+                let declared = match m.frame {
+                    linkfit_data::model::FrameMethod::Cluster => FrameChoice::Cluster,
+                    linkfit_data::model::FrameMethod::Triad(_) => FrameChoice::Triad,
+                };
+                declared != f.method
+            })
+            .map(|(_, f)| f.method.as_str())
+            .collect();
+        let model_name = match overridden.first() {
+            Some(m) if overridden.iter().all(|o| o == m) => {
+                format!("{} (tentative frames: {m})", model.name)
+            }
+            Some(_) => format!("{} (tentative frames overridden)", model.name),
+            None => model.name.clone(),
+        };
+        let mut d = ReportData::new(&name, &model_name, fit.point_rate_hz);
+        let n = fit.n_frames;
+        d.frame_count = n;
+        d.time_s = (0..n).map(|t| fit.time_s(t)).collect();
+        let seg_name = |i: usize| fit.segments.get(i).map_or("", |s| s.name.as_str());
+        d.segments = fit
+            .segments
+            .iter()
+            .enumerate()
+            .map(|(i, s)| SegmentInfo {
+                name: s.name.clone(),
+                parent: fit
+                    .joints
+                    .iter()
+                    .find(|j| j.child == i)
+                    .map(|j| seg_name(j.parent).to_string()),
+                length_m: s.length_m,
+            })
+            .collect();
+        // Every warning goes with a joint: its own, or for a segment warning the segment's
+        // proximal joint (the root's: its first distal joint).
+        let warning_joint = |w: &linkfit_core::estimate::Warning| -> Option<usize> {
+            match w.joint() {
+                Some(name) => fit.joints.iter().position(|j| j.name == name),
+                None => {
+                    let s = segment_of(w)?;
+                    let by = |f: fn(&linkfit_core::estimate::JointFit) -> usize| {
+                        fit.joints.iter().position(|j| seg_name(f(j)) == s)
+                    };
+                    by(|j| j.child).or_else(|| by(|j| j.parent))
+                }
+            }
+        };
+        d.joints = fit
+            .joints
+            .iter()
+            .enumerate()
+            .map(|(k, j)| JointInfo {
+                name: j.name.clone(),
+                parent: seg_name(j.parent).to_string(),
+                child: seg_name(j.child).to_string(),
+                residual_rms_m: Some(j.solution.residual_rms_m),
+                condition: j.solution.condition,
+                frames_used: usize::try_from(j.solution.frames_used).unwrap_or(usize::MAX),
+                warnings: fit
+                    .warnings
+                    .iter()
+                    .filter(|w| warning_joint(w) == Some(k))
+                    .map(|w| w.to_string())
+                    .collect(),
+            })
+            .collect();
+        for (s, seg) in model.segments.iter().enumerate() {
+            for m in &seg.markers {
+                let Some(i) = trial.markers.index_of(m) else {
+                    continue;
+                };
+                d.markers.push(PointSeries {
+                    label: m.clone(),
+                    segment: seg_name(s).to_string(),
+                    positions: trial
+                        .markers
+                        .trajectory(i)
+                        .map(|p| p.map(|p| arr(&p)))
+                        .collect(),
+                });
+            }
+        }
+        for v in &fit.vmarkers {
+            let link = &fit.segments[v.segment].link;
+            let segment = seg_name(v.segment).to_string();
+            d.v_markers.push(PointSeries {
+                label: v.label.clone(),
+                segment: segment.clone(),
+                positions: (0..n)
+                    .map(|t| v.position(link, t).map(|p| arr(&p)))
+                    .collect(),
+            });
+            d.v_marker_errors.push(ErrorSeries {
+                label: v.label.clone(),
+                segment,
+                error_m: v.errors.clone(),
+                stats: v.stats,
+            });
+        }
+        d.joint_centres = fit
+            .joints
+            .iter()
+            .map(|j| JointCentreSeries {
+                joint: j.name.clone(),
+                positions: j.centres.iter().map(|c| c.map(|c| arr(&c))).collect(),
+            })
+            .collect();
+        // The replay's link frames: anatomical with Step 3 (segments without a definition keep
+        // their link frame there), tentative otherwise.
+        let frames: Vec<&SegmentFrames> = match kinematics {
+            Some(k) => k.segments.iter().map(|s| &s.poses).collect(),
+            None => fit.segments.iter().map(|s| &s.link).collect(),
+        };
+        d.link_poses = fit
+            .segments
+            .iter()
+            .zip(frames)
+            .map(|(s, f)| LinkPoseSeries {
+                segment: s.name.clone(),
+                poses: f.poses.iter().map(|p| p.as_ref().map(link_pose)).collect(),
+            })
+            .collect();
+        let source = AngleSource::new(fit, kinematics);
+        d.frames = source.frames_label().to_string();
+        d.angles_caption = format!("{}, degrees", source.describe());
+        let euler = euler_components(source.sequence());
+        let series = |a: AngleTrack, name: String| AngleSeries {
+            components: if a.clinical {
+                a.columns()
+            } else {
+                euler.clone()
+            },
+            name,
+            values_deg: a.deg,
+        };
+        d.angles = source
+            .joint_angles()
+            .into_iter()
+            .map(|a| {
+                let name = a.name.clone();
+                series(a, name)
+            })
+            .chain(source.link_angles().into_iter().map(|a| {
+                let name = format!("{} in the lab", a.name);
+                series(a, name)
+            }))
+            .collect();
+        d.unestimated = fit
+            .segments
+            .iter()
+            .flat_map(|s| {
+                s.link
+                    .missing
+                    .iter()
+                    .map(|&(frame, reason)| UnestimatedFrame {
+                        segment: s.name.clone(),
+                        frame,
+                        reason: reason.describe(&fit.labels),
+                    })
+            })
+            .collect();
+        d
+    }
+}
+
+/// The segment a warning that names no joint is about.
+fn segment_of(w: &linkfit_core::estimate::Warning) -> Option<&str> {
+    use linkfit_core::estimate::Warning as W;
+    match w {
+        W::FragileTriad { segment, .. }
+        | W::ClusterMarkersUnused { segment, .. }
+        | W::FramesMissing { segment, .. } => Some(segment),
+        // The others name their joint (`Warning::joint`).
+        _ => None,
+    }
+}
