@@ -50,7 +50,7 @@
 //! ```
 
 pub use linkfit_app::{batch, pipeline};
-pub use linkfit_core::{condition, estimate, simulate, Fitted};
+pub use linkfit_core::{condition, estimate, simulate, solver, Fitted};
 pub use linkfit_data::{model, request, trial};
 pub use linkfit_io as io;
 pub use linkfit_products::{export, inspect, output, report};

@@ -12,5 +12,6 @@ pub mod estimate;
 mod fitted;
 pub mod simulate;
 pub mod skin;
+pub mod solver;
 
 pub use fitted::Fitted;

@@ -64,6 +64,12 @@ pub enum MissingReason {
     /// The parent link has no pose in this frame, so the chain cannot be connected (link poses
     /// only, see [`crate::estimate::chain`]).
     ParentLinkMissing,
+    /// The global solver: the markers present in this frame do not fix the link's pose (too
+    /// few of them on it and the links it joins, or in line with its joint), see
+    /// [`crate::solver`].
+    NotFixed,
+    /// The global solver did not converge in this frame, see [`crate::solver`].
+    NotConverged,
 }
 
 impl MissingReason {
@@ -82,6 +88,10 @@ impl MissingReason {
                 format!("fewer than 3 cluster markers present ({n})")
             }
             MissingReason::ParentLinkMissing => "parent link missing".into(),
+            MissingReason::NotFixed => {
+                "too few markers present to fix the segment in the global solve".into()
+            }
+            MissingReason::NotConverged => "the global solver did not converge".into(),
         }
     }
 }

@@ -18,8 +18,8 @@ use super::file::{
     AnatomicalFile, AxisFile, JointFile, ModelFile,
 };
 use super::{
-    AnatomicalFrameDef, AnatomicalPoint, Axis, AxisDef, FrameMethod, HipRegression, Joint,
-    JointKind, Model, ModelError, Point, RegressionMethod, Segment, Side,
+    AnatomicalFrameDef, AnatomicalPoint, Axis, AxisDef, AxisSource, FrameMethod, HipRegression,
+    Joint, JointKind, JointType, Model, ModelError, Point, RegressionMethod, Segment, Side,
 };
 
 /// Builds a [`Model`] from a parsed file, checking everything (see [`crate::model::file`]).
@@ -345,6 +345,45 @@ pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model
         );
     }
 
+    // Marker weights of the global solver: markers of the segment, positive numbers.
+    let mut weights: Vec<Vec<f64>> = Vec::with_capacity(file.segments.len());
+    for s in &file.segments {
+        let seg = s.name.get_ref();
+        let markers = s.markers.get_ref();
+        let mut w = vec![1.0; markers.len()];
+        if let Some(t) = &s.weights {
+            for (m, v) in t.get_ref() {
+                let Some(k) = markers.iter().position(|x| x == m) else {
+                    return Err(err(
+                        Some(t.span()),
+                        format!(
+                            "segment {seg}: weights: {m:?} is not one of its markers ({})",
+                            markers.join(", ")
+                        ),
+                    ));
+                };
+                let x = match v {
+                    toml::Value::Float(x) => *x,
+                    toml::Value::Integer(i) => *i as f64,
+                    other => {
+                        return Err(err(
+                            Some(t.span()),
+                            format!("segment {seg}: weights: {m:?} = {other} is not a number"),
+                        ))
+                    }
+                };
+                if !(x.is_finite() && x > 0.0) {
+                    return Err(err(
+                        Some(t.span()),
+                        format!("segment {seg}: weights: {m:?} = {x} must be a positive number"),
+                    ));
+                }
+                w[k] = x;
+            }
+        }
+        weights.push(w);
+    }
+
     // Parents first, file order among siblings.
     let n = file.segments.len();
     let mut order: Vec<usize> = Vec::with_capacity(n);
@@ -376,6 +415,7 @@ pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model
                     .map(|l| l.get_ref().clone())
                     .unwrap_or_default(),
                 anatomical: None,
+                weights: weights[old].clone(),
             }
         })
         .collect();
@@ -414,6 +454,7 @@ pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model
             kind: extra.kind,
             side: extra.side,
             regression: extra.regression,
+            joint_type: extra.joint_type,
         });
     }
     let mut segments = segments;
@@ -472,6 +513,60 @@ struct JointExtras {
     kind: Option<JointKind>,
     side: Side,
     regression: Option<HipRegression>,
+    joint_type: JointType,
+}
+
+/// A hinge or universal axis as written: `"functional"` or `{ from = P, to = Q }` over markers
+/// or landmarks of the joint's two segments.
+fn axis_source(
+    v: &Spanned<toml::Value>,
+    what: &str,
+    parent: usize,
+    child: usize,
+    point_home: &HashMap<&str, usize>,
+    file: &ModelFile,
+) -> Result<AxisSource, SpannedMsg> {
+    let span = Some(v.span());
+    let bad = || {
+        (
+            span.clone(),
+            format!("{what} must be \"functional\" or {{ from = \"A\", to = \"B\" }} (two points of the joint's segments)"),
+        )
+    };
+    match v.get_ref() {
+        toml::Value::String(s) if s.trim() == "functional" => Ok(AxisSource::Functional),
+        toml::Value::Table(t) => {
+            if t.len() != 2 {
+                return Err(bad());
+            }
+            let point = |key: &str| -> Result<Point, SpannedMsg> {
+                let text = t.get(key).and_then(|x| x.as_str()).ok_or_else(bad)?;
+                let pt = parse_point(text).map_err(|m| (span.clone(), format!("{what}: {m}")))?;
+                for m in pt.markers() {
+                    match point_home.get(m) {
+                        Some(&h) if h == parent || h == child => {}
+                        _ => {
+                            return Err((
+                                span.clone(),
+                                format!(
+                                    "{what}: {m:?} is not a marker or landmark of the joint's segments ({}, {})",
+                                    file.segments[parent].name.get_ref(),
+                                    file.segments[child].name.get_ref()
+                                ),
+                            ))
+                        }
+                    }
+                }
+                Ok(pt)
+            };
+            let (from, to) = (point("from")?, point("to")?);
+            if same_point(&from, &to) {
+                return Err((span, format!("{what}: from and to are the same point")));
+            }
+            Ok(AxisSource::Points { from, to })
+        }
+        _ => Err(bad()),
+    }
 }
 
 type SpannedMsg = (Option<std::ops::Range<usize>>, String);
@@ -588,10 +683,50 @@ fn joint_extras(
             })
         }
     };
+    let axis = |v: &Option<Spanned<toml::Value>>, what: &str| -> Result<AxisSource, SpannedMsg> {
+        match v {
+            None => Ok(AxisSource::Functional),
+            Some(v) => axis_source(v, what, parent, child, point_home, file),
+        }
+    };
+    let type_span = j.joint_type.as_ref().map(|t| t.span());
+    let joint_type = match j.joint_type.as_ref().map(|t| t.get_ref().trim()) {
+        None | Some("spherical") => {
+            if let Some(a) = j.axis.as_ref().or(j.second_axis.as_ref()) {
+                return Err((
+                    Some(a.span()),
+                    "axis and second_axis belong to a hinge or universal joint (add type = \"hinge\" or \"universal\")".into(),
+                ));
+            }
+            JointType::Spherical
+        }
+        Some("hinge") => {
+            if let Some(a) = &j.second_axis {
+                return Err((
+                    Some(a.span()),
+                    "a hinge has one axis (second_axis is for type = \"universal\")".into(),
+                ));
+            }
+            JointType::Hinge {
+                axis: axis(&j.axis, "axis")?,
+            }
+        }
+        Some("universal") => JointType::Universal {
+            first: axis(&j.axis, "axis")?,
+            second: axis(&j.second_axis, "second_axis")?,
+        },
+        Some(other) => {
+            return Err((
+                type_span,
+                format!("type {other:?} is not one of \"spherical\", \"hinge\", \"universal\" (the global solver's joint types)"),
+            ))
+        }
+    };
     Ok(JointExtras {
         kind,
         side,
         regression,
+        joint_type,
     })
 }
 

@@ -93,8 +93,8 @@ use serde::Deserialize;
 use toml::Spanned;
 
 use super::{
-    builtin, check, AnatomicalPoint, AxisDef, FrameMethod, JointKind, Model, ModelError, Point,
-    RegressionMethod, Side,
+    builtin, check, AnatomicalPoint, AxisDef, AxisSource, FrameMethod, JointKind, JointType, Model,
+    ModelError, Point, RegressionMethod, Side,
 };
 
 /// A model file as written, before any check. Spans locate errors.
@@ -122,6 +122,8 @@ pub(crate) struct SegmentFile {
     pub landmarks: Option<Spanned<Vec<String>>>,
     #[serde(default)]
     pub anatomical: Option<Spanned<AnatomicalFile>>,
+    #[serde(default)]
+    pub weights: Option<Spanned<toml::value::Table>>,
 }
 
 /// An `anatomical` table as written.
@@ -164,6 +166,10 @@ pub(crate) struct JointFile {
     pub side: Option<Spanned<String>>,
     pub regression: Option<Spanned<RegressionFile>>,
     pub centre: Option<Spanned<String>>,
+    #[serde(rename = "type")]
+    pub joint_type: Option<Spanned<String>>,
+    pub axis: Option<Spanned<toml::Value>>,
+    pub second_axis: Option<Spanned<toml::Value>>,
 }
 
 /// Loads a model: `name_or_path` is a built-in model's name (see [`builtin::names`]) or the path
@@ -378,6 +384,16 @@ impl Model {
                     quoted_list(s.landmarks.iter().map(|m| m.as_str()))
                 ));
             }
+            let weighted: Vec<String> = s
+                .markers
+                .iter()
+                .zip(&s.weights)
+                .filter(|(_, w)| **w != 1.0)
+                .map(|(m, w)| format!("{} = {w:?}", quote(m)))
+                .collect();
+            if !weighted.is_empty() {
+                out.push_str(&format!("weights = {{ {} }}\n", weighted.join(", ")));
+            }
             if let Some(a) = &s.anatomical {
                 let axis = |d: &AxisDef| {
                     format!(
@@ -430,6 +446,26 @@ impl Model {
                 ));
                 if r.use_for_frames {
                     out.push_str("centre = \"regression\"\n");
+                }
+            }
+            let axis = |a: &AxisSource| match a {
+                AxisSource::Functional => quote("functional"),
+                AxisSource::Points { from, to } => format!(
+                    "{{ from = {}, to = {} }}",
+                    quote(&from.to_string()),
+                    quote(&to.to_string())
+                ),
+            };
+            match &j.joint_type {
+                JointType::Spherical => {}
+                JointType::Hinge { axis: a } => {
+                    out.push_str("type = \"hinge\"\n");
+                    out.push_str(&format!("axis = {}\n", axis(a)));
+                }
+                JointType::Universal { first, second } => {
+                    out.push_str("type = \"universal\"\n");
+                    out.push_str(&format!("axis = {}\n", axis(first)));
+                    out.push_str(&format!("second_axis = {}\n", axis(second)));
                 }
             }
         }

@@ -98,6 +98,9 @@ pub struct Segment {
     pub landmarks: Vec<String>,
     /// The segment's anatomical frame (Step 3), when the model defines one.
     pub anatomical: Option<AnatomicalFrameDef>,
+    /// Per marker of [`Segment::markers`] (same order), its weight in the global solver's least
+    /// squares (1 unless the model says otherwise; only ratios matter).
+    pub weights: Vec<f64>,
 }
 
 /// A named point of an anatomical frame definition: a marker or landmark, a midpoint of
@@ -234,7 +237,69 @@ pub struct HipRegression {
     pub use_for_frames: bool,
 }
 
-/// A spherical joint between a parent and a child segment.
+/// Where a hinge or universal joint's axis comes from.
+#[derive(Debug, Clone, PartialEq, Eq, Default, serde::Serialize)]
+pub enum AxisSource {
+    /// Calibrated from the trial's relative postures of the joint's two segments (the
+    /// per-segment chain's): the axis about which the child turned
+    /// (`linkfit_core::solver::axes`).
+    #[default]
+    Functional,
+    /// The direction from one point to another (markers, landmarks or midpoints of the
+    /// joint's two segments), averaged over the trial in the segment frame the axis is fixed
+    /// in: e.g. `from = "ME", to = "LE"` for a knee's flexion axis.
+    Points {
+        /// Tail.
+        from: Point,
+        /// Head.
+        to: Point,
+    },
+}
+
+impl std::fmt::Display for AxisSource {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            AxisSource::Functional => f.write_str("functional"),
+            AxisSource::Points { from, to } => write!(f, "{from} -> {to}"),
+        }
+    }
+}
+
+/// How a joint may turn in the global solver (`linkfit fit --solver global`). Steps 1–2 treat
+/// every joint as spherical; the joint's centre is Step 2's in every case.
+#[derive(Debug, Clone, PartialEq, Eq, Default, serde::Serialize)]
+pub enum JointType {
+    /// Three rotations (a ball joint): the default.
+    #[default]
+    Spherical,
+    /// One rotation, about an axis fixed in both segments.
+    Hinge {
+        /// The axis.
+        axis: AxisSource,
+    },
+    /// Two rotations: about an axis fixed in the parent, then one fixed in the child (a Hooke
+    /// joint; the angle between the axes stays as calibrated).
+    Universal {
+        /// The first axis, fixed in the parent segment.
+        first: AxisSource,
+        /// The second axis, fixed in the child segment.
+        second: AxisSource,
+    },
+}
+
+impl JointType {
+    /// `spherical`, `hinge` or `universal`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            JointType::Spherical => "spherical",
+            JointType::Hinge { .. } => "hinge",
+            JointType::Universal { .. } => "universal",
+        }
+    }
+}
+
+/// A joint between a parent and a child segment: spherical for Steps 1–2, of its
+/// [`Joint::joint_type`] for the global solver.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Joint {
     /// Joint name (`hip`, `knee`, `ankle`).
@@ -253,6 +318,8 @@ pub struct Joint {
     pub side: Side,
     /// A hip-centre regression to compute (and compare with Step 2's centre), if any.
     pub regression: Option<HipRegression>,
+    /// How the joint may turn in the global solver (spherical by default).
+    pub joint_type: JointType,
 }
 
 /// A checked model: a tree of segments with one root, every parent listed before its

@@ -52,7 +52,7 @@ pub fn paper_right_leg() -> Model {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::{FrameMethod, Joint, Point, Segment, Side};
+    use crate::model::{FrameMethod, Joint, JointType, Point, Segment, Side};
 
     #[test]
     fn every_builtin_loads_checks_and_round_trips() {
@@ -91,6 +91,7 @@ mod tests {
                     ]),
                     landmarks: vec![],
                     anatomical: None,
+                    weights: vec![1.0; 4],
                 },
                 Segment {
                     name: "thigh".into(),
@@ -99,6 +100,7 @@ mod tests {
                     frame: FrameMethod::Triad([m("GT"), m("LE"), m("ME")]),
                     landmarks: vec![],
                     anatomical: None,
+                    weights: vec![1.0; 3],
                 },
                 Segment {
                     name: "shank".into(),
@@ -107,6 +109,7 @@ mod tests {
                     frame: FrameMethod::Triad([m("TT"), m("LM"), m("MM")]),
                     landmarks: vec![],
                     anatomical: None,
+                    weights: vec![1.0; 4],
                 },
                 Segment {
                     name: "foot".into(),
@@ -115,6 +118,7 @@ mod tests {
                     frame: FrameMethod::Triad([m("CT"), m("MTP2"), m("MTP5")]),
                     landmarks: vec![],
                     anatomical: None,
+                    weights: vec![1.0; 3],
                 },
             ],
             joints: vec![
@@ -126,6 +130,7 @@ mod tests {
                     kind: None,
                     side: Side::Right,
                     regression: None,
+                    joint_type: JointType::Spherical,
                 },
                 Joint {
                     name: "knee".into(),
@@ -135,6 +140,7 @@ mod tests {
                     kind: None,
                     side: Side::Right,
                     regression: None,
+                    joint_type: JointType::Spherical,
                 },
                 Joint {
                     name: "ankle".into(),
@@ -144,6 +150,7 @@ mod tests {
                     kind: None,
                     side: Side::Right,
                     regression: None,
+                    joint_type: JointType::Spherical,
                 },
             ],
         }
