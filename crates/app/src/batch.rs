@@ -41,6 +41,7 @@ pub const KNOWN_OUTPUTS: &[&str] = &[
     "angles.csv",
     "joint_centres.trc",
     "vmarkers.trc",
+    "residuals.csv",
     "report.html",
     "angles.mot",
     "fit.c3d",

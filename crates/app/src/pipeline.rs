@@ -18,8 +18,9 @@ use linkfit_data::model::{labels::LabelMap, Model, ModelError};
 use linkfit_data::trial::Trial;
 use linkfit_io::{c3d::Parameters, Recording};
 
-pub use linkfit_core::Fitted;
-pub use linkfit_data::{AngleSequence, FitRequest};
+use linkfit_core::solver::{GlobalError, GlobalOptions};
+pub use linkfit_core::{ComparedFit, Fitted};
+pub use linkfit_data::{AngleSequence, FitRequest, SolverChoice};
 
 /// A fitted trial ([`Fitted`], which it dereferences to) with what is particular to its file's
 /// format: the C3D parameter section, which `fit.c3d` preserves.
@@ -65,6 +66,9 @@ pub enum PipelineError {
     /// Step 3.
     #[error(transparent)]
     Anatomy(#[from] AnatomyError),
+    /// The global solver.
+    #[error(transparent)]
+    Global(#[from] GlobalError),
 }
 
 /// Reads the trial `path` and names it as its source, with messages that say what to do: a
@@ -179,8 +183,28 @@ pub fn run_trial(
         frames: req.frames,
         ..FitOptions::default()
     };
-    let fit = linkfit_core::estimate::fit(&trial, &model, &opts)?;
-    let kinematics = if model.has_anatomical_frames() || req.angles == AngleSequence::Isb {
+    let chain_fit = linkfit_core::estimate::fit(&trial, &model, &opts)?;
+    let want_global = req.solver == SolverChoice::Global || req.compare_solvers;
+    let global = if want_global {
+        Some(linkfit_core::solver::solve_global(
+            &trial,
+            &model,
+            &chain_fit,
+            &GlobalOptions::default(),
+        )?)
+    } else {
+        None
+    };
+    let (fit, other, report) = match (req.solver, global) {
+        (SolverChoice::Global, Some(g)) => (g.fit, Some(chain_fit), Some(g.report)),
+        (_, Some(g)) => (chain_fit, Some(g.fit), Some(g.report)),
+        (_, None) => (chain_fit, None, None),
+    };
+    let other = other.filter(|_| req.compare_solvers);
+    let step3 = |fit: &linkfit_core::estimate::Fit| -> Result<Option<linkfit_core::estimate::Kinematics>, PipelineError> {
+        if !(model.has_anatomical_frames() || req.angles == AngleSequence::Isb) {
+            return Ok(None);
+        }
         let opts = AnatomyOptions {
             sequence: match req.angles {
                 AngleSequence::Xyz => Sequence::Xyz,
@@ -189,7 +213,12 @@ pub fn run_trial(
             tentative: req.tentative,
             ..AnatomyOptions::default()
         };
-        let kin = linkfit_core::estimate::anatomical_kinematics(&trial, &model, &fit, &opts)?;
+        Ok(Some(linkfit_core::estimate::anatomical_kinematics(
+            &trial, &model, fit, &opts,
+        )?))
+    };
+    let kinematics = step3(&fit)?;
+    if let Some(kin) = &kinematics {
         for r in &kin.regressions {
             notes.push(format!(
                 "joint {}: {:?} regression centre {:.1} mm from Step 2's",
@@ -198,9 +227,14 @@ pub fn run_trial(
                 r.distance_m * 1e3
             ));
         }
-        Some(kin)
-    } else {
-        None
+    }
+    let compared = match other {
+        Some(f) => Some(ComparedFit {
+            solver: req.solver.other(),
+            kinematics: step3(&f)?,
+            fit: f,
+        }),
+        None => None,
     };
     Ok(Fitted {
         request: req.clone(),
@@ -208,6 +242,8 @@ pub fn run_trial(
         model,
         fit,
         kinematics,
+        global: report,
+        compared,
         conditioning,
         notes,
     })
@@ -219,6 +255,8 @@ pub fn write_outputs(dir: &Path, f: &Fitted) -> Result<Vec<PathBuf>, linkfit_io:
     let extras = linkfit_products::output::Extras {
         kinematics: f.kinematics.as_ref(),
         conditioning: Some((&f.model, &f.conditioning)),
+        solver: Some((f.request.solver, f.global.as_ref())),
+        compared: f.compared.as_ref().map(|c| (c.solver, &c.fit)),
     };
     let written = linkfit_products::output::write_output(dir, &f.fit, extras)?;
     linkfit_products::output::record_input(dir, &f.request.with_absolute_paths())?;

@@ -1,10 +1,11 @@
 //! A fitted trial: the trial as fitted, its model, what Steps 1–3 found and what the stages
 //! said on the way. The products layer (output folder, report, exports) takes it.
 
-use linkfit_data::{FitRequest, Model, Trial};
+use linkfit_data::{FitRequest, Model, SolverChoice, Trial};
 
 use crate::condition::ConditionReport;
 use crate::estimate::{Fit, Kinematics};
+use crate::solver::GlobalReport;
 
 /// A fitted trial and what the stages said on the way.
 #[derive(Debug, Clone)]
@@ -15,13 +16,28 @@ pub struct Fitted {
     pub trial: Trial,
     /// The model.
     pub model: Model,
-    /// Steps 1–2, chain, v-markers.
+    /// Steps 1–2, chain, v-markers: link poses of the request's solver.
     pub fit: Fit,
     /// Step 3 (anatomical frames, clinical angles), when the model defines anatomical frames or
     /// the ISB sequence was asked for.
     pub kinematics: Option<Kinematics>,
+    /// What the global solver did, when it ran (as the request's solver or for comparison).
+    pub global: Option<GlobalReport>,
+    /// The other solver's fit, when the request asked to compare them.
+    pub compared: Option<ComparedFit>,
     /// Gaps found, filled and filtered, and samples at exactly (0, 0, 0) taken as missing.
     pub conditioning: ConditionReport,
     /// Lines for the user: what calibration reconstructed, regression distances.
     pub notes: Vec<String>,
+}
+
+/// The other solver's result on the same trial (`--compare-solvers`).
+#[derive(Debug, Clone)]
+pub struct ComparedFit {
+    /// Which solver made it.
+    pub solver: SolverChoice,
+    /// Its fit.
+    pub fit: Fit,
+    /// Its Step 3, as for the main fit.
+    pub kinematics: Option<Kinematics>,
 }

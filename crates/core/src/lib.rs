@@ -14,4 +14,4 @@ pub mod simulate;
 pub mod skin;
 pub mod solver;
 
-pub use fitted::Fitted;
+pub use fitted::{ComparedFit, Fitted};

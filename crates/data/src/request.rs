@@ -17,6 +17,37 @@ pub enum AngleSequence {
     Isb,
 }
 
+/// Which solver makes the link poses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SolverChoice {
+    /// The paper's: each segment's tentative frame on its own (Step 1), connected by the joint
+    /// vectors of Step 2 (Eq. 4–6). The default, and the global solver's starting point.
+    #[default]
+    PerSegment,
+    /// The whole chain fitted to all markers at once, per frame, with the model's joint types
+    /// as constraints (`linkfit_core::solver`).
+    Global,
+}
+
+impl SolverChoice {
+    /// `per-segment` or `global`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            SolverChoice::PerSegment => "per-segment",
+            SolverChoice::Global => "global",
+        }
+    }
+
+    /// The other one.
+    pub fn other(self) -> SolverChoice {
+        match self {
+            SolverChoice::PerSegment => SolverChoice::Global,
+            SolverChoice::Global => SolverChoice::PerSegment,
+        }
+    }
+}
+
 /// Everything that decides a fit of one trial: enough to redo it exactly.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FitRequest {
@@ -49,6 +80,12 @@ pub struct FitRequest {
     /// distance between two of its markers and in one marker's fit residual. `None`: 10 mm.
     #[serde(default)]
     pub cluster_tolerance_m: Option<f64>,
+    /// Which solver makes the link poses (default the per-segment chain).
+    #[serde(default)]
+    pub solver: SolverChoice,
+    /// Also run the other solver, so that the report can show both side by side.
+    #[serde(default)]
+    pub compare_solvers: bool,
 }
 
 impl Default for FitRequest {
@@ -71,6 +108,8 @@ impl FitRequest {
             cluster_tolerance_m: None,
             fill_gaps: None,
             lowpass_hz: None,
+            solver: SolverChoice::PerSegment,
+            compare_solvers: false,
         }
     }
 

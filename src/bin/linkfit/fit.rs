@@ -19,7 +19,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use linkfit::batch::{self, BatchOptions};
 use linkfit::estimate::FrameChoice;
 use linkfit::model::labels::LabelMap;
-use linkfit::pipeline::{AngleSequence, FitRequest};
+use linkfit::pipeline::{AngleSequence, FitRequest, SolverChoice};
 
 /// Joint-angle sequence on the command line.
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -37,6 +37,15 @@ pub enum Frames {
     Triad,
     /// Least-squares rigid fit of all the segment's markers.
     Cluster,
+}
+
+/// Solver on the command line.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Solver {
+    /// The paper's: each segment's frame on its own, connected by Step 2's joint vectors.
+    PerSegment,
+    /// The whole chain fitted to all markers at once per frame, with the model's joint types.
+    Global,
 }
 
 /// Arguments of `linkfit fit`.
@@ -69,6 +78,14 @@ pub struct Args {
     /// Keep the tentative (link) frames even when the model has anatomical frames.
     #[arg(long)]
     pub tentative: bool,
+    /// Which solver makes the link poses: `per-segment` (the paper's Steps 1-2, the default) or
+    /// `global` (all markers at once, with the model's joint types; starts from per-segment).
+    #[arg(long, value_enum, default_value = "per-segment")]
+    pub solver: Solver,
+    /// Also run the other solver: the report shows both side by side (residuals, angles) and
+    /// summary.json gets `compared_solver`.
+    #[arg(long)]
+    pub compare_solvers: bool,
     /// Output folder (created if needed).
     #[arg(long)]
     pub out: PathBuf,
@@ -149,6 +166,9 @@ fn run_single(
     let written = linkfit::pipeline::write_outputs(&args.out, &fitted)
         .with_context(|| format!("writing the fit into {}", args.out.display()))?;
     print!("{}", linkfit::output::summary_text(&fitted.fit));
+    if let Some(g) = &fitted.global {
+        print!("{}", linkfit::output::global_text(&fitted.fit, g));
+    }
     print!(
         "{}",
         linkfit::output::conditioning_text(&fitted.conditioning, &fitted.model)
@@ -190,6 +210,11 @@ fn request(args: &Args, trial: &Path) -> FitRequest {
         cluster_tolerance_m: args.cluster_tolerance_mm.map(|mm| mm * 1e-3),
         fill_gaps: args.conditioning.fill_gaps,
         lowpass_hz: args.conditioning.lowpass,
+        solver: match args.solver {
+            Solver::PerSegment => SolverChoice::PerSegment,
+            Solver::Global => SolverChoice::Global,
+        },
+        compare_solvers: args.compare_solvers,
     }
 }
 

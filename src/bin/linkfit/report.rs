@@ -20,6 +20,10 @@ pub struct Args {
     /// markers displaced by 1 cm along each local axis, as `linkfit skin` does by default.
     #[arg(long, value_name = "SEGMENT")]
     pub skin: Option<String>,
+    /// Show both solvers side by side (the per-segment chain and the global solver), whatever
+    /// the folder's fit used.
+    #[arg(long)]
+    pub compare_solvers: bool,
 }
 
 pub use linkfit::pipeline::{Fitted, FittedTrial};
@@ -27,7 +31,13 @@ pub use linkfit::pipeline::{Fitted, FittedTrial};
 /// Redoes the fit recorded in `dir/summary.json`, checking that it still has the recorded
 /// number of frames (the trial file has not been replaced meanwhile).
 pub fn refit(dir: &Path) -> anyhow::Result<FittedTrial> {
-    let input = linkfit::output::read_input(dir)?;
+    refit_with(dir, false)
+}
+
+/// [`refit`], also running the other solver when `compare_solvers`.
+pub fn refit_with(dir: &Path, compare_solvers: bool) -> anyhow::Result<FittedTrial> {
+    let mut input = linkfit::output::read_input(dir)?;
+    input.compare_solvers |= compare_solvers;
     let fitted = linkfit::pipeline::run(&input)
         .with_context(|| format!("redoing the fit recorded in {}", dir.display()))?;
     let summary = dir.join("summary.json");
@@ -62,7 +72,7 @@ pub fn write(path: &Path, f: &Fitted, skin: Option<&str>) -> anyhow::Result<()> 
 
 /// Runs `linkfit report`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let fitted = refit(&args.dir)?;
+    let fitted = refit_with(&args.dir, args.compare_solvers)?;
     let path = args.out.unwrap_or_else(|| args.dir.join("report.html"));
     write(&path, &fitted, args.skin.as_deref())?;
     println!("wrote {}", path.display());

@@ -1,5 +1,6 @@
 //! The output folder of a fit: `summary.json`, `poses.csv`, `angles.csv`,
-//! `joint_centres.trc`, `vmarkers.trc`, and the human summary printed by `linkfit fit`.
+//! `joint_centres.trc`, `vmarkers.trc`, `residuals.csv` (the global solver's), and the human
+//! summary printed by `linkfit fit`.
 //!
 //! Every file is written atomically ([`linkfit_io::atomic::write_atomic`]); the TRC files go
 //! through [`linkfit_io::write_trial`] (millimetres, readable by OpenSim). Positions in the CSV
@@ -9,6 +10,7 @@
 //! [`write_fit_conditioned`] also records what was done in `summary.json` (see [`conditioning`]).
 
 pub mod conditioning;
+mod global;
 mod kinematics;
 mod number;
 mod summary;
@@ -19,10 +21,13 @@ use std::path::{Path, PathBuf};
 
 use linkfit_core::condition::ConditionReport;
 use linkfit_core::estimate::{Fit, Kinematics};
+use linkfit_core::solver::GlobalReport;
 use linkfit_data::model::Model;
+use linkfit_data::SolverChoice;
 use linkfit_io::{Error, ErrorKind};
 
 pub use conditioning::{add_conditioning, conditioning_json, conditioning_text};
+pub use global::{compared_json, global_text, residuals_csv, solver_json};
 pub use kinematics::{fit_with_kinematic_poses, kinematics_angles_csv, step3_json};
 pub use summary::{read_input, record_input, summary_json};
 pub use tables::{angles_csv, joint_centre_trial, poses_csv, vmarker_trial};
@@ -38,6 +43,13 @@ pub struct Extras<'a> {
     /// Conditioning: `summary.json` gets the `conditioning` object and each segment's
     /// `filled_frames` ([`add_conditioning`]).
     pub conditioning: Option<(&'a Model, &'a ConditionReport)>,
+    /// The solver that made the fit (`summary.json`: `solver`, [`solver_json`]) and the global
+    /// solver's report when it ran: with the global solver, `residuals.csv`
+    /// ([`residuals_csv`]).
+    pub solver: Option<(SolverChoice, Option<&'a GlobalReport>)>,
+    /// The other solver's fit (`--compare-solvers`): `summary.json` gets `compared_solver`
+    /// ([`compared_json`]).
+    pub compared: Option<(SolverChoice, &'a Fit)>,
 }
 
 /// Writes the output folder of `fit` into `dir` (created if needed) and returns the paths
@@ -58,7 +70,7 @@ pub fn write_fit_kinematics(
         fit,
         Extras {
             kinematics: Some(kin),
-            conditioning: None,
+            ..Extras::default()
         },
     )
 }
@@ -74,8 +86,8 @@ pub fn write_fit_conditioned(
         dir,
         fit,
         Extras {
-            kinematics: None,
             conditioning: Some((model, report)),
+            ..Extras::default()
         },
     )
 }
@@ -92,6 +104,13 @@ pub fn write_output(dir: &Path, fit: &Fit, extras: Extras<'_>) -> Result<Vec<Pat
     }
     if let Some((model, report)) = extras.conditioning {
         add_conditioning(&mut summary, fit, model, report);
+    }
+    let (solver, global) = extras.solver.unwrap_or((SolverChoice::PerSegment, None));
+    if let Some(obj) = summary.as_object_mut() {
+        obj.insert("solver".into(), solver_json(fit, solver, global));
+        if let Some((other, of)) = extras.compared {
+            obj.insert("compared_solver".into(), compared_json(of, other, global));
+        }
     }
     let json = serde_json::to_vec_pretty(&summary)
         .map_err(|e| Error::new(&p, ErrorKind::Unwritable(e.to_string())))?;
@@ -118,6 +137,11 @@ pub fn write_output(dir: &Path, fit: &Fit, extras: Extras<'_>) -> Result<Vec<Pat
     if !fit.vmarkers.is_empty() {
         let p = dir.join("vmarkers.trc");
         linkfit_io::write_trial(&p, &vmarker_trial(fit))?;
+        written.push(p);
+    }
+    if let (SolverChoice::Global, Some(g)) = (solver, global) {
+        let p = dir.join("residuals.csv");
+        linkfit_io::atomic::write_atomic(&p, |w| residuals_csv(fit, g, w))?;
         written.push(p);
     }
     Ok(written)

@@ -51,10 +51,50 @@ pub struct ReportData {
     pub angles: Vec<AngleSeries>,
     /// The skin-motion sensitivity grid (paper Fig. 4), when it was computed.
     pub skin: Option<SkinGrid>,
+    /// Both solvers side by side (`--compare-solvers`), when the fit was made with both.
+    #[serde(default)]
+    pub comparison: Option<SolverComparison>,
     /// Frames that could not be estimated, one entry per segment and frame.
     pub unestimated: Vec<UnestimatedFrame>,
     /// The paper's v-marker error figures, shown beside ours.
     pub paper_reference: Vec<PaperReference>,
+}
+
+/// Two solvers' results on the same trial (`linkfit fit --compare-solvers`): the fit's own first.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+pub struct SolverComparison {
+    /// The two solvers' names, the fit's first (`global`, `per-segment`).
+    pub solvers: [String; 2],
+    /// Per marker, its v-marker error (Eq. 8 on each solver's link poses) under each solver.
+    pub markers: Vec<ComparedMarker>,
+    /// Per frame, the RMS (m) over the markers present of the v-marker errors, per solver.
+    pub frame_rms_m: [Vec<Option<f64>>; 2],
+    /// The joint angles of each solver (the same components as [`ReportData::angles`]).
+    pub angles: Vec<ComparedAngles>,
+    /// Lines about the global solve (frames converged, iterations, joint axes).
+    pub notes: Vec<String>,
+}
+
+/// One marker's v-marker error under both solvers.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+pub struct ComparedMarker {
+    /// Marker label.
+    pub label: String,
+    /// Its segment.
+    pub segment: String,
+    /// Statistics over the trial, per solver.
+    pub stats: [ErrorStats; 2],
+}
+
+/// One joint's angles under both solvers.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+pub struct ComparedAngles {
+    /// Joint name.
+    pub name: String,
+    /// Names of the three components.
+    pub components: [String; 3],
+    /// Per solver, the angles per frame (degrees).
+    pub values_deg: [Vec<Option<[f64; 3]>>; 2],
 }
 
 /// One segment (link) of the model.
@@ -282,6 +322,16 @@ impl ReportData {
             }
             for s in &mut self.angles {
                 s.values_deg = take_every(&s.values_deg, k);
+            }
+            if let Some(c) = &mut self.comparison {
+                for v in &mut c.frame_rms_m {
+                    *v = take_every(v, k);
+                }
+                for a in &mut c.angles {
+                    for v in &mut a.values_deg {
+                        *v = take_every(v, k);
+                    }
+                }
             }
             self.display_step = self.display_step.max(1) * k;
         }

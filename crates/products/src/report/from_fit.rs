@@ -14,8 +14,9 @@
 //! postures. [`ReportData::frames`] says which.
 
 use super::data::{
-    AngleSeries, ErrorSeries, JointCentreSeries, JointInfo, LinkPose, LinkPoseSeries, PointSeries,
-    ReportData, SegmentInfo, UnestimatedFrame,
+    AngleSeries, ComparedAngles, ComparedMarker, ErrorSeries, JointCentreSeries, JointInfo,
+    LinkPose, LinkPoseSeries, PointSeries, ReportData, SegmentInfo, SolverComparison,
+    UnestimatedFrame,
 };
 use crate::export::angles::{AngleSource, AngleTrack};
 use linkfit_core::estimate::{Fit, FrameChoice, Kinematics, Pose, SegmentFrames, Sequence};
@@ -49,7 +50,11 @@ impl ReportData {
     /// model, fit and kinematics. The skin grid is not computed here (see
     /// [`linkfit_core::skin::analyse_fitted`] and [`crate::skin::output::report_grid`]).
     pub fn from_fitted(f: &Fitted) -> ReportData {
-        ReportData::from_fit(&f.trial, &f.model, &f.fit, f.kinematics.as_ref())
+        let mut d = ReportData::from_fit(&f.trial, &f.model, &f.fit, f.kinematics.as_ref());
+        if let Some(c) = &f.compared {
+            d.comparison = Some(comparison(f, c));
+        }
+        d
     }
 
     /// The report of `fit`, a fit of `trial` (labels already the model's) to `model`, with its
@@ -239,6 +244,93 @@ impl ReportData {
             })
             .collect();
         d
+    }
+}
+
+/// Per frame, the RMS (m) of the v-marker errors present.
+fn frame_rms(fit: &Fit) -> Vec<Option<f64>> {
+    (0..fit.n_frames)
+        .map(|t| {
+            let (mut s, mut k) = (0.0, 0usize);
+            for v in &fit.vmarkers {
+                if let Some(Some(e)) = v.errors.get(t) {
+                    s += e * e;
+                    k += 1;
+                }
+            }
+            (k > 0).then(|| (s / k as f64).sqrt())
+        })
+        .collect()
+}
+
+/// The two solvers side by side: the fitted trial's and the compared one's.
+fn comparison(f: &Fitted, c: &linkfit_core::ComparedFit) -> SolverComparison {
+    let (a, b) = (&f.fit, &c.fit);
+    let solvers = [
+        f.request.solver.as_str().to_string(),
+        c.solver.as_str().to_string(),
+    ];
+    let markers = a
+        .vmarkers
+        .iter()
+        .map(|v| ComparedMarker {
+            label: v.label.clone(),
+            segment: a
+                .segments
+                .get(v.segment)
+                .map_or(String::new(), |s| s.name.clone()),
+            stats: [
+                v.stats,
+                b.vmarkers
+                    .iter()
+                    .find(|w| w.label == v.label)
+                    .map_or_else(Default::default, |w| w.stats),
+            ],
+        })
+        .collect();
+    let tracks = |fit: &Fit, k: Option<&Kinematics>| AngleSource::new(fit, k).joint_angles();
+    let ta = tracks(a, f.kinematics.as_ref());
+    let tb = tracks(b, c.kinematics.as_ref());
+    let euler = euler_components(AngleSource::new(a, f.kinematics.as_ref()).sequence());
+    let angles = ta
+        .into_iter()
+        .zip(tb)
+        .map(|(x, y)| ComparedAngles {
+            name: x.name.clone(),
+            components: if x.clinical {
+                x.columns()
+            } else {
+                euler.clone()
+            },
+            values_deg: [x.deg, y.deg],
+        })
+        .collect();
+    let mut notes = Vec::new();
+    if let Some(g) = &f.global {
+        let (mean, max) = g.iterations();
+        notes.push(format!(
+            "global solver: {} of {} frames converged; iterations per frame mean {:.2}, max {}; residual RMS per frame mean {:.2} mm",
+            g.converged(),
+            g.frames.len(),
+            mean,
+            max,
+            g.frame_rms_stats.mean_m * 1e3
+        ));
+        for j in g.joints.iter().filter(|j| j.joint_type != "spherical") {
+            notes.push(format!(
+                "joint {}: {} ({})",
+                j.name,
+                j.joint_type,
+                j.axis_source.join(", ")
+            ));
+        }
+    }
+    SolverComparison {
+        solvers,
+        markers,
+        frame_rms_m: [frame_rms(a), frame_rms(b)],
+        angles,
+        notes,
     }
 }
 

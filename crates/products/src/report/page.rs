@@ -43,6 +43,7 @@ pub(crate) fn render(d: &ReportData) -> String {
     trajectory_section(&mut h, d);
     error_section(&mut h, d);
     angle_section(&mut h, d);
+    comparison_section(&mut h, d);
     skin_section(&mut h, d);
     tables_section(&mut h, d);
     display_note(&mut h, d, stride);
@@ -371,6 +372,98 @@ fn error_table(h: &mut String, d: &ReportData) {
         );
     }
     h.push_str("</tbody></table><p class=\"caption\">Paper: treadmill gait at 300 Hz (Yoshikawa et al. 2012, Sec. IV-A). It prints mean ± variance with both in cm; compare its “variance” with care.</p>");
+}
+
+/// Both solvers side by side: v-marker errors per marker, per-frame RMS, joint angles (the
+/// fit's solver solid, the other dashed).
+fn comparison_section(h: &mut String, d: &ReportData) {
+    let Some(c) = &d.comparison else { return };
+    let [a, b] = [esc(&c.solvers[0]), esc(&c.solvers[1])];
+    let _ = write!(
+        h,
+        "<section id=\"solvers\"><h2>Solvers side by side <span class=\"fig\">{a} (solid) and {b} (dashed)</span></h2>"
+    );
+    for n in &c.notes {
+        let _ = write!(h, "<p class=\"caption\">{}</p>", esc(n));
+    }
+    h.push_str("<div class=\"split\">");
+    let mut p = Plot::new("v-marker error per frame, RMS", "time (s)", "cm");
+    p.time_cursor = true;
+    p.max_points = PLOT_MAX_POINTS;
+    for (k, name) in c.solvers.iter().enumerate() {
+        let mut l = Line::new(
+            name,
+            COLOURS[k],
+            time_points(&d.time_s, &c.frame_rms_m[k], |v| v.map(|v| v * 100.0)),
+        );
+        l.dashed = k == 1;
+        p.lines.push(l);
+    }
+    h.push_str("<figure>");
+    h.push_str(&p.render());
+    h.push_str("</figure><div>");
+    let _ = write!(
+        h,
+        "<table class=\"num\"><caption>V-marker error (Eq. 8 on each solver's link poses) over all frames, cm</caption><thead><tr><th>marker</th><th>segment</th><th>{a} mean</th><th>{a} RMS</th><th>{b} mean</th><th>{b} RMS</th></tr></thead><tbody>"
+    );
+    let (mut s0, mut s1) = (0.0, 0.0);
+    for m in &c.markers {
+        let [x, y] = &m.stats;
+        s0 += x.rms_m;
+        s1 += y.rms_m;
+        let _ = write!(
+            h,
+            "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{}</td><td><b>{}</b></td><td>{}</td><td><b>{}</b></td></tr>",
+            esc(&m.label),
+            esc(&m.segment),
+            fixed(x.mean_m * 100.0, 3),
+            fixed(x.rms_m * 100.0, 3),
+            fixed(y.mean_m * 100.0, 3),
+            fixed(y.rms_m * 100.0, 3)
+        );
+    }
+    if !c.markers.is_empty() {
+        let n = c.markers.len() as f64;
+        let _ = write!(
+            h,
+            "<tr class=\"total\"><td class=\"l\" colspan=\"3\">mean of the markers' RMS</td><td><b>{}</b></td><td></td><td><b>{}</b></td></tr>",
+            fixed(s0 / n * 100.0, 3),
+            fixed(s1 / n * 100.0, 3)
+        );
+    }
+    h.push_str("</tbody></table></div></div><div class=\"grid3\">");
+    for ang in &c.angles {
+        let mut p = Plot::new(&ang.name, "time (s)", "angle (°)");
+        p.width = 420.0;
+        p.height = 250.0;
+        p.time_cursor = true;
+        p.max_points = PLOT_MAX_POINTS;
+        p.legend = false;
+        for k in 0..2 {
+            for comp in 0..3 {
+                let mut l = Line::new(
+                    &format!("{} {}", c.solvers[k], ang.components[comp]),
+                    COLOURS[comp],
+                    time_points(&d.time_s, &ang.values_deg[k], |v| v.map(|v| v[comp])),
+                );
+                l.dashed = k == 1;
+                p.lines.push(l);
+            }
+        }
+        h.push_str("<figure>");
+        h.push_str(&p.render());
+        let _ = write!(
+            h,
+            "<figcaption>{} — {a} solid, {b} dashed</figcaption></figure>",
+            ang.components
+                .iter()
+                .enumerate()
+                .map(|(k, n)| format!("<span style=\"color:{}\">{}</span>", COLOURS[k], esc(n)))
+                .collect::<Vec<_>>()
+                .join(" · ")
+        );
+    }
+    h.push_str("</div></section>\n");
 }
 
 fn angle_section(h: &mut String, d: &ReportData) {
