@@ -186,11 +186,12 @@ pub fn run_trial(
     let chain_fit = linkfit_core::estimate::fit(&trial, &model, &opts)?;
     let want_global = req.solver == SolverChoice::Global || req.compare_solvers;
     let global = if want_global {
+        let mut gopts = GlobalOptions::default();
+        if let Some(n) = req.max_iterations {
+            gopts.solver.max_iterations = n;
+        }
         Some(linkfit_core::solver::solve_global(
-            &trial,
-            &model,
-            &chain_fit,
-            &GlobalOptions::default(),
+            &trial, &model, &chain_fit, &gopts,
         )?)
     } else {
         None

@@ -86,6 +86,9 @@ pub struct FitRequest {
     /// Also run the other solver, so that the report can show both side by side.
     #[serde(default)]
     pub compare_solvers: bool,
+    /// The global solver's limit of iterations per frame (`None`: its default, 50).
+    #[serde(default)]
+    pub max_iterations: Option<u32>,
 }
 
 impl Default for FitRequest {
@@ -110,6 +113,7 @@ impl FitRequest {
             lowpass_hz: None,
             solver: SolverChoice::PerSegment,
             compare_solvers: false,
+            max_iterations: None,
         }
     }
 

@@ -86,6 +86,10 @@ pub struct Args {
     /// summary.json gets `compared_solver`.
     #[arg(long)]
     pub compare_solvers: bool,
+    /// The global solver's limit of Levenberg-Marquardt steps per frame (default 50); a frame
+    /// that does not converge within it has no pose, and the outputs say so.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    pub max_iterations: Option<u32>,
     /// Output folder (created if needed).
     #[arg(long)]
     pub out: PathBuf,
@@ -215,6 +219,7 @@ fn request(args: &Args, trial: &Path) -> FitRequest {
             Solver::Global => SolverChoice::Global,
         },
         compare_solvers: args.compare_solvers,
+        max_iterations: args.max_iterations,
     }
 }
 

@@ -97,6 +97,18 @@ pub enum GlobalError {
         /// Why and what to do.
         msg: String,
     },
+    /// A segment has no pose in any frame of the global solution.
+    #[error("{source_name}: segment {segment}: the global solver gave it no pose in any of the {frames} frames ({reason})")]
+    SegmentNeverSolved {
+        /// The trial's source.
+        source_name: String,
+        /// The segment.
+        segment: String,
+        /// Frames in the trial.
+        frames: usize,
+        /// The most frequent reason, with what to do.
+        reason: String,
+    },
     /// The chain is inconsistent (should have been caught by the model check).
     #[error("{source_name}: {error}")]
     Chain {
@@ -566,6 +578,34 @@ pub fn solve_global(
             .flatten()
     };
     let solution = solve_frames(&chain, &obs, Some(&cold), &reference, &opts.solver);
+
+    for (s, poses) in solution.links.iter().enumerate() {
+        if poses.iter().all(|p| p.is_err()) {
+            let not_converged = poses
+                .iter()
+                .filter(|p| **p == Err(MissingReason::NotConverged))
+                .count();
+            let reason = if 2 * not_converged >= nf.max(1) {
+                let worst = solution
+                    .frames
+                    .iter()
+                    .find(|f| !f.status.converged())
+                    .map(|f| f.status);
+                worst.map_or_else(String::new, |w| w.describe(&opts.solver))
+            } else {
+                format!(
+                    "{}; check that its markers are in the trial",
+                    MissingReason::NotFixed.describe(&[])
+                )
+            };
+            return Err(GlobalError::SegmentNeverSolved {
+                source_name: src,
+                segment: model.segments[s].name.clone(),
+                frames: nf,
+                reason,
+            });
+        }
+    }
 
     // The Fit of the global solution.
     let mut segments: Vec<SegmentFit> = Vec::with_capacity(ns);

@@ -39,7 +39,13 @@ pub struct SolverOptions {
     /// Most Levenberg–Marquardt steps (tried steps, kept or not) in a frame. Default 50.
     pub max_iterations: u32,
     /// A frame has converged when its largest increment is below this (rad for rotations, m
-    /// for the root's translation). Default 1e-8.
+    /// for the root's translation); that last increment is applied. Default 1e-5 (a marker half
+    /// a metre from the joint moves by 5 µm): Gauss–Newton leaves after a step of size `ε` an
+    /// error of about `ε²` (exact markers: quadratic convergence, so rigid data are solved to
+    /// rounding) plus `ε` times its linear rate, the ratio of the marker residuals to the
+    /// markers' lever arms (about 0.01–0.02 with millimetres of noise on levers of decimetres),
+    /// so the solution is within about 2e-7 rad and 2e-7 m of the optimum, far below what marker
+    /// noise moves it by.
     pub step_tolerance: f64,
     /// A link counts as fixed by the markers present when its rotation's standard deviation,
     /// per unit of marker noise (rad per m), is at most `1 / min_lever_arm_m`: markers spread
@@ -57,7 +63,7 @@ impl Default for SolverOptions {
     fn default() -> Self {
         SolverOptions {
             max_iterations: 50,
-            step_tolerance: 1e-8,
+            step_tolerance: 1e-5,
             min_lever_arm_m: 0.02,
             max_origin_sd_ratio: 10.0,
             warm_start: true,
@@ -625,9 +631,13 @@ pub fn solve_frames(
             }
             rigid_start(chain, fallback, ws).map(|s| (s, Start::Rigid))
         };
-        let first = match (&prev, opts.warm_start) {
-            (Some(p), true) => Some((p.clone(), Start::Warm)),
-            _ => cold_state(&mut ws, &prev, &mut cold_poses),
+        let first = match (prev.take(), opts.warm_start) {
+            // The previous frame's state is moved, not copied: no allocation per frame.
+            (Some(p), true) => Some((p, Start::Warm)),
+            (p, _) => {
+                prev = p;
+                cold_state(&mut ws, &prev, &mut cold_poses)
+            }
         };
         let Some((mut state, mut start)) = first else {
             for l in links.iter_mut() {
