@@ -338,3 +338,30 @@ fn unsolvable_chains_are_errors_naming_the_link() {
         Err(ChainError::Marker { .. })
     ));
 }
+
+#[test]
+fn a_link_its_markers_can_never_fix_is_found_before_solving() {
+    use linkfit::solver::solve::fixed_links_at;
+    let good = chain();
+    let reference = reference(&good);
+    let opts = SolverOptions::default();
+    assert_eq!(fixed_links_at(&good, &reference, &opts), vec![true; 4]);
+    // The foot with one marker on a universal ankle: two rotations, one marker off the ankle:
+    // fixed. The same foot on a spherical ankle: it can spin about the line from the ankle to
+    // its marker: never fixed.
+    let one_foot_marker: Vec<ChainMarker> = good
+        .markers()
+        .iter()
+        .filter(|m| m.link != 3 || m.name == "m12")
+        .cloned()
+        .collect();
+    let c = Chain::new(good.links().to_vec(), one_foot_marker.clone()).unwrap();
+    assert_eq!(fixed_links_at(&c, &reference, &opts), vec![true; 4]);
+    let mut links = good.links().to_vec();
+    links[3].joint = JointType::Spherical;
+    let c = Chain::new(links, one_foot_marker).unwrap();
+    assert_eq!(
+        fixed_links_at(&c, &reference, &opts),
+        vec![true, true, true, false]
+    );
+}

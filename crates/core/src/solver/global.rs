@@ -472,11 +472,12 @@ pub fn solve_global(
         };
         if let JointType::Hinge { axis_parent, .. } = &joint {
             let ap = *axis_parent;
-            // Spread about the axis: the angle of the part of each rotation about it.
+            // Spread about the axis: the component along it (parent's frame) of each relative
+            // posture's rotation from the mean one, `Q(t) Q_refᵀ`.
             let n = q.len() as f64;
             let angles: Vec<f64> = q
                 .iter()
-                .map(|r| so3::log(&r.tr_mul(&q_ref)).dot(&ap))
+                .map(|r| so3::log(&(r * q_ref.transpose())).dot(&ap))
                 .collect();
             let mean = angles.iter().sum::<f64>() / n;
             gj.spread_rad =
