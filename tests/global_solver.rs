@@ -181,11 +181,10 @@ fn exact_markers_give_the_true_poses() {
             let f = &sol.frames[t];
             assert_eq!(f.status, FrameStatus::Converged, "frame {t}: {f:?}");
             assert!(f.rms_m.unwrap() < 1e-9);
-            let want = truth(t);
-            for l in 0..4 {
+            for (l, want) in truth(t).iter().enumerate() {
                 let got = sol.links[l][t].unwrap();
-                worst_o = worst_o.max((got.origin - want[l].origin).norm());
-                worst_a = worst_a.max(angle(&got.rotation, &want[l].rotation));
+                worst_o = worst_o.max((got.origin - want.origin).norm());
+                worst_a = worst_a.max(angle(&got.rotation, &want.rotation));
             }
         }
         let its: Vec<u32> = sol.frames.iter().map(|f| f.iterations).collect();
@@ -231,18 +230,17 @@ fn missing_markers_fix_what_they_can_and_nothing_more() {
         &SolverOptions::default(),
     );
     for t in 0..frames {
-        let want = truth(t);
-        for l in 0..4 {
+        for (l, want) in truth(t).iter().enumerate() {
             let foot_gone = (50..70).contains(&t) && l == 3;
             let shank_gone = (80..90).contains(&t) && (l == 3 || l == 2);
             match sol.links[l][t] {
                 Ok(p) => {
                     assert!(!foot_gone, "frame {t}: the foot has no markers but a pose");
                     assert!(
-                        (p.origin - want[l].origin).norm() < 1e-9,
+                        (p.origin - want.origin).norm() < 1e-9,
                         "frame {t} link {l}"
                     );
-                    assert!(angle(&p.rotation, &want[l].rotation) < 1e-9);
+                    assert!(angle(&p.rotation, &want.rotation) < 1e-9);
                 }
                 Err(r) => {
                     assert!(foot_gone || shank_gone, "frame {t} link {l}: {r:?}");

@@ -369,7 +369,7 @@ pub fn solve_global(
                     AxisSource::Functional => {
                         let h = functional_hinge(&q)
                             .ok_or_else(|| unsolvable("no relative postures".into()))?;
-                        if !(h.spread_rad >= min) {
+                        if h.spread_rad.is_nan() || h.spread_rad < min {
                             return Err(undetermined("axis", h.spread_rad));
                         }
                         (h.axis_parent, h.axis_child)
@@ -449,10 +449,10 @@ pub fn solve_global(
                 };
                 let s1 = spread(q.iter().map(|r| r * a2).collect());
                 let s2 = spread(q.iter().map(|r| r.tr_mul(&a1)).collect());
-                if matches!(first, AxisSource::Functional) && !(s1 >= min) {
+                if matches!(first, AxisSource::Functional) && (s1.is_nan() || s1 < min) {
                     return Err(undetermined("first axis", s1));
                 }
-                if matches!(second, AxisSource::Functional) && !(s2 >= min) {
+                if matches!(second, AxisSource::Functional) && (s2.is_nan() || s2 < min) {
                     return Err(undetermined("second axis", s2));
                 }
                 gj.axis_parent = Some(arr(&a1));

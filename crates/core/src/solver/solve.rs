@@ -363,7 +363,7 @@ fn damped_step(ws: &mut Workspace, lambda: f64, mu: f64) -> bool {
         for k in 0..j {
             d -= ws.a[j * n + k] * ws.a[j * n + k];
         }
-        if !(d > 0.0) {
+        if d.is_nan() || d <= 0.0 {
             return false;
         }
         let d = d.sqrt();
@@ -507,7 +507,7 @@ fn fixed_links(
     let null_tol = 1e-12 * lmax;
     let nl = chain.links().len();
     let mut out = vec![true; nl];
-    if !(lmax > 0.0) {
+    if lmax.is_nan() || lmax <= 0.0 {
         return vec![false; nl];
     }
     for (l, fixed) in out.iter_mut().enumerate() {
