@@ -8,7 +8,10 @@
 //! on trials synthesised here (walk-like motion on a treadmill, 1 mm Gaussian noise on every coordinate, so
 //! that no frame is solved exactly), from 1,000 to 1,000,000 frames (linear in frames), warm
 //! started, and the same with a cold start in every frame; then 8 trials at once over rayon's
-//! threads (1 and 2). Run with `cargo bench --bench global`.
+//! threads (1 and 2); then OpenSim's Gait2354 walk: linkfit's per-segment fit plus the global
+//! solver (`solve_global`, in memory), beside OpenSim 4.6's own IK tool on the same walk when
+//! Python's `opensim` package is there (`LINKFIT_PYTHON` names the interpreter; the tool's run,
+//! model and files included, as OpenSim users run it). Run with `cargo bench --bench global`.
 
 use std::time::Instant;
 
@@ -266,4 +269,74 @@ fn main() {
             400_000.0 / s
         );
     }
+    gait2354();
+}
+
+/// linkfit and OpenSim on the Gait2354 walk.
+fn gait2354() {
+    use linkfit::estimate::{fit, FitOptions};
+    use linkfit::solver::{solve_global, GlobalOptions};
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = root.join("../shared/data/opensim-models/Pipelines/Gait2354_Simbody");
+    if !dir.exists() {
+        println!("Gait2354: {} absent, skipped", dir.display());
+        return;
+    }
+    let model_path = root.join("examples/models/gait2354-right-leg.toml");
+    let model = linkfit::model::load_file(&model_path).expect("model");
+    let mut trial = linkfit::io::read_trial(dir.join("subject01_walk1.trc")).expect("trial");
+    linkfit::model::labels::apply(&mut trial, &model, None).expect("labels");
+    let n = trial.n_frames();
+    let opts = FitOptions {
+        parallel: false,
+        ..FitOptions::default()
+    };
+    let gopts = GlobalOptions {
+        parallel: false,
+        ..GlobalOptions::default()
+    };
+    let mut best = (f64::INFINITY, f64::INFINITY);
+    for _ in 0..50 {
+        let t = Instant::now();
+        let chain = fit(&trial, &model, &opts).expect("fit");
+        let t1 = Instant::now();
+        let g = solve_global(&trial, &model, &chain, &gopts).expect("global");
+        let t2 = Instant::now();
+        std::hint::black_box(&g);
+        best.0 = best.0.min((t1 - t).as_secs_f64());
+        best.1 = best.1.min((t2 - t1).as_secs_f64());
+    }
+    println!(
+        "Gait2354 walk, {n} frames, right leg, one core: per-segment fit {:.0} frames/s; global solver (axes, chain, solve, v-markers) {:.0} frames/s; both {:.0} frames/s",
+        n as f64 / best.0,
+        n as f64 / best.1,
+        n as f64 / (best.0 + best.1)
+    );
+    let python = std::env::var("LINKFIT_PYTHON").unwrap_or_else(|_| "python3".into());
+    let work = std::env::temp_dir().join(format!("linkfit-bench-ik-{}", std::process::id()));
+    let out = work.join("ik.json");
+    let script = root.join("tests/opensim/gait2354_ik.py");
+    let r = std::process::Command::new(&python)
+        .args([
+            script.as_os_str(),
+            dir.as_os_str(),
+            work.as_os_str(),
+            out.as_os_str(),
+        ])
+        .current_dir(std::env::temp_dir())
+        .output();
+    match r {
+        Ok(o) if o.status.success() => {
+            let text = std::fs::read_to_string(&out).unwrap_or_default();
+            let v: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
+            let s = v["seconds"].as_f64().unwrap_or(f64::NAN);
+            let f = v["frames"].as_f64().unwrap_or(f64::NAN);
+            println!(
+                "Gait2354 walk, OpenSim 4.6 InverseKinematicsTool.run() (whole model, files included): {f} frames in {s:.2} s, {:.0} frames/s",
+                f / s
+            );
+        }
+        _ => println!("Gait2354: OpenSim not measured ({python} has no opensim package)"),
+    }
+    let _ = std::fs::remove_dir_all(&work);
 }

@@ -236,10 +236,7 @@ fn missing_markers_fix_what_they_can_and_nothing_more() {
             match sol.links[l][t] {
                 Ok(p) => {
                     assert!(!foot_gone, "frame {t}: the foot has no markers but a pose");
-                    assert!(
-                        (p.origin - want.origin).norm() < 1e-9,
-                        "frame {t} link {l}"
-                    );
+                    assert!((p.origin - want.origin).norm() < 1e-9, "frame {t} link {l}");
                     assert!(angle(&p.rotation, &want.rotation) < 1e-9);
                 }
                 Err(r) => {

@@ -27,6 +27,7 @@
 //! parent = "pelvis"
 //! child = "thigh"
 //! prior = "mid(LE, ME)"                          # optional anatomical estimate of the centre
+//! type = "spherical"                             # or "hinge", "universal" (global solver)
 //! ```
 //!
 //! - **Segments** form a tree: every segment but one (the root) names its `parent`. Markers are the
@@ -80,6 +81,16 @@
 //!   sacrum marker, fixes the pelvis's anterior direction and Harrington's pelvic depth): the hip centre by regression
 //!   (`linkfit_core::estimate::regression`), reported with its distance to Step 2's. With
 //!   `centre = "regression"` (default `"fit"`) anatomical frames use it for `joint(NAME)`.
+//! - **Joint `type`** (optional, for the global solver, `linkfit_core::solver`; Steps 1–2 treat
+//!   every joint as spherical): `"spherical"` (the default: three rotations), `"hinge"` (one
+//!   rotation, about `axis`, fixed in both segments) or `"universal"` (two: about `axis`, fixed
+//!   in the parent, then about `second_axis`, fixed in the child). An axis is `"functional"`
+//!   (the default: calibrated from the trial, the axis about which the per-segment chain's child
+//!   turned) or `{ from = P, to = Q }`, two points (markers, landmarks, `mid(...)`) of the
+//!   joint's segments, e.g. `axis = { from = "ME", to = "LE" }` for a knee. `axis` on a
+//!   spherical joint, or `second_axis` on a hinge, is an error.
+//! - **Segment `weights`** (optional): `{ "R.ASIS" = 10, ... }`, the global solver's weight of
+//!   each named marker of the segment (positive; 1 for the others; only ratios matter).
 //! - Unknown keys are errors (a misspelt `prior` must not be silently ignored).
 //!
 //! After loading, segments are ordered parents first (`segments[0]` is the root; siblings keep
