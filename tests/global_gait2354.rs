@@ -189,6 +189,33 @@ fn gait2354_walk_global_solver_beside_opensim() {
             b[1]
         );
     }
+    // The ankle as a universal joint with both axes calibrated (Cardan: perpendicular axes)
+    // solves every frame too.
+    let text = std::fs::read_to_string(&model).unwrap();
+    let at = text.rfind("type = \"hinge\"").unwrap();
+    let universal = format!("{}type = \"universal\"\n", &text[..at]);
+    let up = std::env::temp_dir().join(format!(
+        "linkfit-gait2354-universal-{}.toml",
+        std::process::id()
+    ));
+    std::fs::write(&up, universal).unwrap();
+    let fu = run(&FitRequest {
+        model: up.display().to_string(),
+        compare_solvers: false,
+        ..req.clone()
+    })
+    .unwrap();
+    let gu = fu.global.as_ref().unwrap();
+    std::fs::remove_file(&up).unwrap();
+    assert_eq!(gu.joints[2].joint_type, "universal");
+    assert!(gu.joints[2].cos_between.unwrap().abs() < 1e-3);
+    assert_eq!(gu.converged(), 151);
+    println!(
+        "Gait2354: universal ankle, axes {:?} (shank) and {:?} (foot), 151 of 151 frames converged, residual RMS per frame mean {:.2} mm",
+        gu.joints[2].axis_parent.unwrap(),
+        gu.joints[2].axis_child.unwrap(),
+        gu.frame_rms_stats.mean_m * 1e3
+    );
 
     // Marker residuals over OpenSim's window, per marker.
     let window = |t: usize| frames.contains(&t);

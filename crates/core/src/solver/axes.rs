@@ -6,13 +6,15 @@
 //!   the cosines between the two) is the leading singular pair of `M = Σ_t Q(t)`: one SVD,
 //!   no iteration. The other singular values say how much the joint turned about the axis:
 //!   `(σ1 − σ2) / N ≈ var(θ) / 2`, so a joint that barely moved has an undetermined axis.
-//! - **Universal.** A Hooke joint (first axis `a1` fixed in the parent, second `a2` in the
-//!   child) keeps `a1ᵀ Q(t) a2` constant. With `a2` fixed, `b(t) = Q(t) a2` turns about `a1`,
-//!   so `a1` is the direction of least variance of `b(t)`; with `a1` fixed, `a2` is that of
-//!   `Q(t)ᵀ a1`. Alternating the two (started from the hinge's axes, both ways round, keeping
-//!   the better) minimises the variance of `a1ᵀ Q(t) a2`.
+//! - **Universal.** A Cardan (Hooke) joint, first axis `a1` fixed in the parent, second `a2`
+//!   in the child, perpendicular, keeps `a1ᵀ Q(t) a2 = 0`: `b(t) = Q(t) a2` turns in the plane
+//!   perpendicular to `a1`. With `a2` fixed, `a1` is the direction most nearly perpendicular to
+//!   every `b(t)` (the smallest eigenvector of `Σ b bᵀ`); with `a1` fixed, `a2` is that of
+//!   `Q(t)ᵀ a1`. Alternating the two (started from the hinge's axis as either one, keeping the
+//!   better) minimises `Σ (a1ᵀ Q(t) a2)²`. (Minimising only its variance would let the axes
+//!   collapse onto each other, where `a1ᵀ Q a2` is stationary near 1.)
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 /// A calibrated hinge axis.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -68,59 +70,85 @@ pub struct UniversalAxes {
     pub axis_parent: Vector3<f64>,
     /// The second axis, fixed in the child's link frame (unit).
     pub axis_child: Vector3<f64>,
-    /// The mean of `axis_parent · Q(t) axis_child`: the cosine of the angle between the axes.
+    /// The mean of `axis_parent · Q(t) axis_child`: the cosine of the angle between the axes
+    /// (near 0: the calibration looks for perpendicular axes).
     pub cos_between: f64,
-    /// The RMS (over frames) of `axis_parent · Q(t) axis_child` about its mean: 0 for an exact
-    /// universal joint.
+    /// The RMS (over frames) of `axis_parent · Q(t) axis_child`: 0 for an exact Cardan joint.
     pub rms: f64,
     /// RMS spread (rad) of the rotation about the first and about the second axis.
     pub spread_rad: [f64; 2],
 }
 
-/// The eigenvector of the smallest eigenvalue of the covariance of `v`, and the covariance's
-/// trace.
-fn least_variance(v: impl Iterator<Item = Vector3<f64>> + Clone) -> (Vector3<f64>, f64) {
-    let n = v.clone().count().max(1) as f64;
-    let mean: Vector3<f64> = v.clone().sum::<Vector3<f64>>() / n;
-    let cov: Matrix3<f64> = v
-        .map(|x| (x - mean) * (x - mean).transpose())
-        .sum::<Matrix3<f64>>()
-        / n;
-    let e = cov.symmetric_eigen();
+/// The eigenvector of the smallest eigenvalue of the symmetric `m` (for `m = Σ v vᵀ`, the
+/// direction most nearly perpendicular to every `v`).
+fn smallest_eigenvector(m: &Matrix3<f64>) -> Vector3<f64> {
+    let e = m.symmetric_eigen();
     let mut k = 0;
     for i in 1..3 {
         if e.eigenvalues[i] < e.eigenvalues[k] {
             k = i;
         }
     }
-    (e.eigenvectors.column(k).into_owned(), cov.trace())
+    e.eigenvectors.column(k).into_owned()
 }
 
-/// The universal-joint axes of the relative postures `q` (see the module documentation); `None`
+/// The RMS spread (rad) of the directions `v` turning about the unit `axis`: the azimuth of
+/// each about the axis, measured from their mean direction in the plane perpendicular to it.
+/// 0 when fewer than two have a component off the axis.
+pub fn spread_about(axis: &Vector3<f64>, v: &[Vector3<f64>]) -> f64 {
+    let p: Vec<Vector3<f64>> = v
+        .iter()
+        .map(|x| x - axis * axis.dot(x))
+        .filter(|x| x.norm() > 1e-9)
+        .map(|x| x.normalize())
+        .collect();
+    if p.len() < 2 {
+        return 0.0;
+    }
+    let mean: Vector3<f64> = p.iter().sum();
+    if mean.norm() < 1e-12 {
+        return std::f64::consts::PI;
+    }
+    let r = mean.normalize();
+    let az: Vec<f64> = p
+        .iter()
+        .map(|x| axis.dot(&r.cross(x)).atan2(r.dot(x)))
+        .collect();
+    let n = az.len() as f64;
+    let m = az.iter().sum::<f64>() / n;
+    (az.iter().map(|a| (a - m).powi(2)).sum::<f64>() / n).sqrt()
+}
+
+/// The Cardan-joint axes of the relative postures `q`: perpendicular unit axes `a1` (parent's
+/// frame) and `a2` (child's) minimising `Σ_t (a1ᵀ Q(t) a2)²` (module documentation); `None`
 /// for fewer than two postures.
 pub fn functional_universal(q: &[Matrix3<f64>]) -> Option<UniversalAxes> {
     if q.len() < 2 {
         return None;
     }
     let hinge = functional_hinge(q)?;
-    let stats = |a1: &Vector3<f64>, a2: &Vector3<f64>| {
-        let n = q.len() as f64;
-        let c: Vec<f64> = q.iter().map(|r| a1.dot(&(r * a2))).collect();
-        let mean = c.iter().sum::<f64>() / n;
-        let var = c.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n;
-        (mean, var.sqrt())
+    let n = q.len() as f64;
+    // Σ_t Q(t) X Q(t)ᵀ = unvec(K vec X) with K = Σ_t Q(t) ⊗ Q(t) (and Σ Qᵀ X Q with Kᵀ): one
+    // pass over the trial, then each alternation costs a 9×9 product and a 3×3 eigenproblem.
+    let k: SMatrix<f64, 9, 9> = q.iter().map(|r| r.kronecker(r)).sum();
+    let apply = |m: &SMatrix<f64, 9, 9>, v: &Vector3<f64>| -> Matrix3<f64> {
+        let x = v * v.transpose();
+        let y = m * SVector::<f64, 9>::from_column_slice(x.as_slice());
+        Matrix3::from_column_slice(y.as_slice())
     };
+    let kt = k.transpose();
     let mut best: Option<UniversalAxes> = None;
+    // Start from the hinge's axis as the first axis, or as the second.
     for first_is_parent in [true, false] {
         let (mut a1, mut a2) = (hinge.axis_parent, hinge.axis_child);
-        for _ in 0..200 {
+        for _ in 0..5000 {
             let (prev1, prev2) = (a1, a2);
             if first_is_parent {
-                a2 = least_variance(q.iter().map(|r| r.tr_mul(&a1))).0;
-                a1 = least_variance(q.iter().map(|r| r * a2)).0;
+                a2 = smallest_eigenvector(&apply(&kt, &a1));
+                a1 = smallest_eigenvector(&apply(&k, &a2));
             } else {
-                a1 = least_variance(q.iter().map(|r| r * a2)).0;
-                a2 = least_variance(q.iter().map(|r| r.tr_mul(&a1))).0;
+                a1 = smallest_eigenvector(&apply(&k, &a2));
+                a2 = smallest_eigenvector(&apply(&kt, &a1));
             }
             // Eigenvectors have no sign: keep the previous one's.
             if a1.dot(&prev1) < 0.0 {
@@ -129,20 +157,21 @@ pub fn functional_universal(q: &[Matrix3<f64>]) -> Option<UniversalAxes> {
             if a2.dot(&prev2) < 0.0 {
                 a2 = -a2;
             }
-            if (a1 - prev1).norm() < 1e-13 && (a2 - prev2).norm() < 1e-13 {
+            if (a1 - prev1).norm() < 1e-14 && (a2 - prev2).norm() < 1e-14 {
                 break;
             }
         }
-        let (mean, rms) = stats(&a1, &a2);
-        let s1 = least_variance(q.iter().map(|r| r * a2)).1;
-        let s2 = least_variance(q.iter().map(|r| r.tr_mul(&a1))).1;
-        let sin2 = (1.0 - mean * mean).max(1e-12);
+        let c: Vec<f64> = q.iter().map(|r| a1.dot(&(r * a2))).collect();
+        let mean = c.iter().sum::<f64>() / n;
+        let rms = (c.iter().map(|x| x * x).sum::<f64>() / n).sqrt();
+        let b: Vec<Vector3<f64>> = q.iter().map(|r| r * a2).collect();
+        let d: Vec<Vector3<f64>> = q.iter().map(|r| r.tr_mul(&a1)).collect();
         let cand = UniversalAxes {
             axis_parent: a1,
             axis_child: a2,
             cos_between: mean,
             rms,
-            spread_rad: [(s1 / sin2).sqrt(), (s2 / sin2).sqrt()],
+            spread_rad: [spread_about(&a1, &b), spread_about(&a2, &d)],
         };
         if best.map_or(true, |b| cand.rms < b.rms) {
             best = Some(cand);
@@ -190,8 +219,10 @@ mod tests {
         let u = functional_universal(&q).unwrap();
         assert!(u.axis_parent.dot(&a1).abs() > 1.0 - 1e-9, "{u:?}");
         assert!(u.axis_child.dot(&a2).abs() > 1.0 - 1e-9, "{u:?}");
-        assert!(u.rms < 1e-9);
-        assert!((u.cos_between.abs() - (a1.dot(&(q0 * a2))).abs()).abs() < 1e-9);
-        assert!(u.spread_rad[0] > 0.2 && u.spread_rad[1] > 0.1, "{u:?}");
+        assert!(u.rms < 1e-9 && u.cos_between.abs() < 1e-9);
+        // The angles' RMS about their means: 0.6 / √2 and 0.25 / √2 rad, about.
+        assert!((u.spread_rad[0] - 0.6 / 2f64.sqrt()).abs() < 0.05, "{u:?}");
+        assert!((u.spread_rad[1] - 0.25 / 2f64.sqrt()).abs() < 0.03, "{u:?}");
+        assert!(spread_about(&a1, &[a1, a1]) == 0.0);
     }
 }

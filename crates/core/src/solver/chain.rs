@@ -272,9 +272,11 @@ impl Chain {
                 } => {
                     *axis_parent = unit(axis_parent, "first (parent)")?;
                     *axis_child = unit(axis_child, "second (child)")?;
-                    if !(l.cos_between.is_finite() && l.cos_between.abs() < 0.999) {
+                    // Within 10° of each other the two rotations are nearly the same one, and
+                    // the frame's problem is ill-conditioned.
+                    if !(l.cos_between.is_finite() && l.cos_between.abs() < 0.985) {
                         return Err(unsolvable(format!(
-                            "its two axes are {:.1} deg apart: a universal joint needs two distinct axes (declare a hinge instead)",
+                            "its two axes are only {:.1} deg apart: a universal joint needs two distinct axes, at least 10 deg apart (declare a hinge instead)",
                             l.cos_between.clamp(-1.0, 1.0).acos().to_degrees()
                         )));
                     }

@@ -18,7 +18,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::axes::{functional_hinge, functional_universal};
+use super::axes::{functional_hinge, functional_universal, spread_about};
 use super::chain::{Chain, ChainError, ChainLink, ChainMarker, JointType};
 use super::so3;
 use super::solve::{
@@ -402,15 +402,10 @@ pub fn solve_global(
                 )
             }
             linkfit_data::model::JointType::Universal { first, second } => {
-                let least = |v: Vec<Vector3<f64>>| -> Vector3<f64> {
-                    let n = v.len().max(1) as f64;
-                    let mean: Vector3<f64> = v.iter().sum::<Vector3<f64>>() / n;
-                    let cov: Matrix3<f64> = v
-                        .iter()
-                        .map(|x| (x - mean) * (x - mean).transpose())
-                        .sum::<Matrix3<f64>>()
-                        / n;
-                    let e = cov.symmetric_eigen();
+                // The direction most nearly perpendicular to every vector given.
+                let most_perpendicular = |v: Vec<Vector3<f64>>| -> Vector3<f64> {
+                    let m: Matrix3<f64> = v.iter().map(|x| x * x.transpose()).sum();
+                    let e = m.symmetric_eigen();
                     let k = (0..3)
                         .min_by(|&a, &b| e.eigenvalues[a].total_cmp(&e.eigenvalues[b]))
                         .unwrap_or(0);
@@ -424,11 +419,14 @@ pub fn solve_global(
                     }
                     (AxisSource::Points { from, to }, AxisSource::Functional) => {
                         let a1 = points_axis(j.parent, from, to)?;
-                        (a1, least(q.iter().map(|r| r.tr_mul(&a1)).collect()))
+                        (
+                            a1,
+                            most_perpendicular(q.iter().map(|r| r.tr_mul(&a1)).collect()),
+                        )
                     }
                     (AxisSource::Functional, AxisSource::Points { from, to }) => {
                         let a2 = points_axis(s, from, to)?;
-                        (least(q.iter().map(|r| r * a2).collect()), a2)
+                        (most_perpendicular(q.iter().map(|r| r * a2).collect()), a2)
                     }
                     (
                         AxisSource::Points { from: f1, to: t1 },
@@ -439,16 +437,9 @@ pub fn solve_global(
                 let mean = c.iter().sum::<f64>() / c.len() as f64;
                 let rms =
                     (c.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / c.len() as f64).sqrt();
-                let spread = |v: Vec<Vector3<f64>>| {
-                    let n = v.len().max(1) as f64;
-                    let mean: Vector3<f64> = v.iter().sum::<Vector3<f64>>() / n;
-                    (v.iter().map(|x| (x - mean).norm_squared()).sum::<f64>()
-                        / n
-                        / (1.0 - mean.norm_squared().min(1.0)).max(1e-12))
-                    .sqrt()
-                };
-                let s1 = spread(q.iter().map(|r| r * a2).collect());
-                let s2 = spread(q.iter().map(|r| r.tr_mul(&a1)).collect());
+                let b: Vec<Vector3<f64>> = q.iter().map(|r| r * a2).collect();
+                let d: Vec<Vector3<f64>> = q.iter().map(|r| r.tr_mul(&a1)).collect();
+                let (s1, s2) = (spread_about(&a1, &b), spread_about(&a2, &d));
                 if matches!(first, AxisSource::Functional) && (s1.is_nan() || s1 < min) {
                     return Err(undetermined("first axis", s1));
                 }

@@ -329,15 +329,24 @@ fn normal_equations(chain: &Chain, state: &ChainState, ws: &mut Workspace) {
         let x = ws.poses[m.link].transform(&m.local);
         let r = x - ws.obs[i];
         let w = m.weight;
+        // Every link moves with the root's translations, DOFs 0–2, whose columns are the unit
+        // vectors: their rows of JᵀWJ are w·I and w times the other columns, done apart.
         let moving = &chain.moving_dofs[m.link];
-        for (a, &k) in moving.iter().enumerate() {
+        for k in 0..3 {
+            ws.g[k] += w * r[k];
+            ws.h[k * n + k] += w;
+        }
+        for (a, &k) in moving.iter().enumerate().skip(3) {
             ws.cols[a] = column(chain.dofs[k], &ws.axes[k], &ws.pivots[k], &x);
         }
-        for (a, &ka) in moving.iter().enumerate() {
+        for (a, &ka) in moving.iter().enumerate().skip(3) {
             let ca = ws.cols[a] * w;
             ws.g[ka] += ca.dot(&r);
             let row = &mut ws.h[ka * n..ka * n + n];
-            for (b, &kb) in moving[..=a].iter().enumerate() {
+            row[0] += ca.x;
+            row[1] += ca.y;
+            row[2] += ca.z;
+            for (b, &kb) in moving[..=a].iter().enumerate().skip(3) {
                 row[kb] += ca.dot(&ws.cols[b]);
             }
         }

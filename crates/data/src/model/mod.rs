@@ -1,5 +1,6 @@
-//! The multi-rigid-link model: segments in a tree, the markers on each, how each segment's
-//! tentative frame is made, and the spherical joints between them.
+//! The multi-rigid-link model: segments in a tree, the markers on each (with their weights for
+//! the global solver), how each segment's tentative frame is made, and the joints between them
+//! (spherical for Steps 1–2; spherical, hinge or universal for the global solver).
 //!
 //! Models come from TOML files ([`file`] documents the format; [`load`] takes a built-in's name
 //! or a path) or built-ins (see [`builtin`]); [`check`] holds the checks. Marker names in a model are the
@@ -241,8 +242,8 @@ pub struct HipRegression {
 #[derive(Debug, Clone, PartialEq, Eq, Default, serde::Serialize)]
 pub enum AxisSource {
     /// Calibrated from the trial's relative postures of the joint's two segments (the
-    /// per-segment chain's): the axis about which the child turned
-    /// (`linkfit_core::solver::axes`).
+    /// per-segment chain's): the axis about which the child turned; for a universal joint,
+    /// perpendicular axes (`linkfit_core::solver::axes`).
     #[default]
     Functional,
     /// The direction from one point to another (markers, landmarks or midpoints of the
