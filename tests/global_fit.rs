@@ -14,7 +14,7 @@ use linkfit::estimate::euler::{EulerAngles, Sequence};
 use linkfit::estimate::{anatomical_kinematics, fit, AnatomyOptions, Fit, FitOptions, FrameChoice};
 use linkfit::model::builtin;
 use linkfit::simulate::{simulate, SimOptions, Simulation};
-use linkfit::solver::{solve_global, GlobalOptions};
+use linkfit::solver::{solve_global, solve_global_with, GlobalOptions, MarkerPositions};
 use nalgebra::Vector3;
 
 #[test]
@@ -160,6 +160,7 @@ fn skin_artefact_and_noise_global_against_chain() {
     for frames in [FrameChoice::Triad, FrameChoice::Cluster] {
         for artefact_mm in [5.0, 10.0] {
             let (mut chain_e, mut global_e) = (Errors::default(), Errors::default());
+            let mut static_e = Errors::default();
             for &seed in &seeds {
                 let sim = simulate(&SimOptions {
                     frames: 1200,
@@ -180,8 +181,30 @@ fn skin_artefact_and_noise_global_against_chain() {
                 assert_eq!(g.report.converged(), 1200, "seed {seed}");
                 chain_e.add(&sim, &chain);
                 global_e.add(&sim, &g.fit);
+                // The markers' shapes from a "static" trial: the same subject without artefact
+                // or noise (the markers where the landmarks are).
+                let stat = simulate(&SimOptions {
+                    frames: 300,
+                    seed,
+                    ..Default::default()
+                })
+                .unwrap();
+                let gs = solve_global_with(
+                    &sim.trial,
+                    &model,
+                    &chain,
+                    MarkerPositions::Static(&stat.trial),
+                    &GlobalOptions::default(),
+                )
+                .unwrap();
+                assert_eq!(gs.report.markers_from_static.len(), 4);
+                static_e.add(&sim, &gs.fit);
             }
-            for (name, e) in [("per-segment chain", chain_e), ("global", global_e)] {
+            for (name, e) in [
+                ("per-segment chain", chain_e),
+                ("global", global_e),
+                ("global, static shapes", static_e),
+            ] {
                 let (c, a) = e.rms();
                 let d = |x: f64| x.to_degrees();
                 println!(

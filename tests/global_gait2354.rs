@@ -189,6 +189,35 @@ fn gait2354_walk_global_solver_beside_opensim() {
             b[1]
         );
     }
+    // The markers' shapes from the static trial instead of the walk's means: every segment's
+    // cluster is in the static trial; the angles hardly move.
+    let fs = run(&FitRequest {
+        marker_positions: linkfit::pipeline::MarkerSource::Static,
+        compare_solvers: false,
+        ..req.clone()
+    })
+    .unwrap();
+    let gs = fs.global.as_ref().unwrap();
+    assert_eq!(gs.markers_from_static, ["pelvis", "thigh", "shank", "foot"]);
+    assert_eq!(gs.converged(), 151);
+    let ks = fs.kinematics.as_ref().unwrap();
+    let k0 = f.kinematics.as_ref().unwrap();
+    let mut worst = 0.0f64;
+    for t in 0..151 {
+        for j in 0..3 {
+            let (a, b) = (
+                ks.joints[j].clinical(t, Sequence::Xyz).unwrap(),
+                k0.joints[j].clinical(t, Sequence::Xyz).unwrap(),
+            );
+            worst = worst.max((a[0] - b[0]).abs().to_degrees());
+        }
+    }
+    println!(
+        "Gait2354: markers at the static trial's cluster shapes: residual RMS per frame mean {:.2} mm (walk's means {:.2} mm), flexion angles within {worst:.2} deg of the walk-mean solution",
+        gs.frame_rms_stats.mean_m * 1e3,
+        g.frame_rms_stats.mean_m * 1e3
+    );
+    assert!(worst < 2.0);
     // The ankle as a universal joint with both axes calibrated (Cardan: perpendicular axes)
     // solves every frame too.
     let text = std::fs::read_to_string(&model).unwrap();

@@ -18,9 +18,9 @@ use linkfit_data::model::{labels::LabelMap, Model, ModelError};
 use linkfit_data::trial::Trial;
 use linkfit_io::{c3d::Parameters, Recording};
 
-use linkfit_core::solver::{GlobalError, GlobalOptions};
+use linkfit_core::solver::{GlobalError, GlobalOptions, MarkerPositions};
 pub use linkfit_core::{ComparedFit, Fitted};
-pub use linkfit_data::{AngleSequence, FitRequest, SolverChoice};
+pub use linkfit_data::{AngleSequence, FitRequest, MarkerSource, SolverChoice};
 
 /// A fitted trial ([`Fitted`], which it dereferences to) with what is particular to its file's
 /// format: the C3D parameter section, which `fit.c3d` preserves.
@@ -69,6 +69,9 @@ pub enum PipelineError {
     /// The global solver.
     #[error(transparent)]
     Global(#[from] GlobalError),
+    /// The request contradicts itself.
+    #[error("{0}")]
+    Request(String),
 }
 
 /// Reads the trial `path` and names it as its source, with messages that say what to do: a
@@ -150,6 +153,12 @@ pub fn run_trial(
             error,
         }
     })?;
+    let mut static_for_markers: Option<Trial> = None;
+    if req.marker_positions == MarkerSource::Static && static_trial.is_none() {
+        return Err(PipelineError::Request(
+            "marker positions from the static trial need a static trial (--static)".into(),
+        ));
+    }
     if let Some(mut st) = static_trial {
         linkfit_data::model::labels::apply(&mut st, &model, map)?;
         let zeros = ConditionOptions {
@@ -163,6 +172,9 @@ pub fn run_trial(
             }
         })?;
         let cal = linkfit_core::estimate::calibrate(&st, &model)?;
+        if req.marker_positions == MarkerSource::Static {
+            static_for_markers = Some(st.clone());
+        }
         let mut copts = CalibrationOptions::default();
         if let Some(t) = req.cluster_tolerance_m {
             copts.max_distance_change_m = t;
@@ -190,8 +202,12 @@ pub fn run_trial(
         if let Some(n) = req.max_iterations {
             gopts.solver.max_iterations = n;
         }
-        Some(linkfit_core::solver::solve_global(
-            &trial, &model, &chain_fit, &gopts,
+        let from = match &static_for_markers {
+            Some(st) => MarkerPositions::Static(st),
+            None => MarkerPositions::Trial,
+        };
+        Some(linkfit_core::solver::solve_global_with(
+            &trial, &model, &chain_fit, from, &gopts,
         )?)
     } else {
         None

@@ -14,5 +14,5 @@ pub mod request;
 pub mod trial;
 
 pub use model::Model;
-pub use request::{AngleSequence, FitRequest, SolverChoice};
+pub use request::{AngleSequence, FitRequest, MarkerSource, SolverChoice};
 pub use trial::{Markers, Trial};

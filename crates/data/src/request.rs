@@ -48,6 +48,18 @@ impl SolverChoice {
     }
 }
 
+/// Where the global solver takes the markers' positions in their segments from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MarkerSource {
+    /// Their mean over the trial (the v-marker positions of Eq. 8). The default.
+    #[default]
+    Trial,
+    /// Each segment's marker cluster as it is in the static trial (`static`), placed onto the
+    /// trial's means by a rigid fit.
+    Static,
+}
+
 /// Everything that decides a fit of one trial: enough to redo it exactly.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FitRequest {
@@ -89,6 +101,9 @@ pub struct FitRequest {
     /// The global solver's limit of iterations per frame (`None`: its default, 50).
     #[serde(default)]
     pub max_iterations: Option<u32>,
+    /// Where the global solver takes the markers' positions in their segments from.
+    #[serde(default)]
+    pub marker_positions: MarkerSource,
 }
 
 impl Default for FitRequest {
@@ -114,6 +129,7 @@ impl FitRequest {
             solver: SolverChoice::PerSegment,
             compare_solvers: false,
             max_iterations: None,
+            marker_positions: MarkerSource::Trial,
         }
     }
 

@@ -19,7 +19,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use linkfit::batch::{self, BatchOptions};
 use linkfit::estimate::FrameChoice;
 use linkfit::model::labels::LabelMap;
-use linkfit::pipeline::{AngleSequence, FitRequest, SolverChoice};
+use linkfit::pipeline::{AngleSequence, FitRequest, MarkerSource, SolverChoice};
 
 /// Joint-angle sequence on the command line.
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -46,6 +46,15 @@ pub enum Solver {
     PerSegment,
     /// The whole chain fitted to all markers at once per frame, with the model's joint types.
     Global,
+}
+
+/// Marker positions on the command line.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum MarkerPositions {
+    /// The trial's means (Eq. 8's v-markers).
+    Trial,
+    /// The static trial's cluster shapes.
+    Static,
 }
 
 /// Arguments of `linkfit fit`.
@@ -90,6 +99,11 @@ pub struct Args {
     /// that does not converge within it has no pose, and the outputs say so.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
     pub max_iterations: Option<u32>,
+    /// Where the global solver takes the markers' positions in their segments from: `trial`
+    /// (their mean over the trial, the v-markers of Eq. 8) or `static` (each segment's cluster
+    /// as it is in the --static trial).
+    #[arg(long, value_enum, default_value = "trial", requires = "static_trial")]
+    pub marker_positions: MarkerPositions,
     /// Output folder (created if needed).
     #[arg(long)]
     pub out: PathBuf,
@@ -220,6 +234,10 @@ fn request(args: &Args, trial: &Path) -> FitRequest {
         },
         compare_solvers: args.compare_solvers,
         max_iterations: args.max_iterations,
+        marker_positions: match args.marker_positions {
+            MarkerPositions::Trial => MarkerSource::Trial,
+            MarkerPositions::Static => MarkerSource::Static,
+        },
     }
 }
 

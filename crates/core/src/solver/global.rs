@@ -25,7 +25,9 @@ use super::solve::{
     fixed_links_at, solve_frames, FrameReport, FrameStatus, Observations, SolverOptions,
 };
 use crate::estimate::fit::{compute_vmarkers, Fit, JointFit, SegmentFit, Warning};
-use crate::estimate::frames::{MissingReason, PointIdx, Pose, SegmentFrames};
+use crate::estimate::frames::{
+    kabsch, ClusterReference, MissingReason, PointIdx, Pose, SegmentFrames,
+};
 use crate::estimate::vmarkers::{vmarker, ErrorStats};
 use linkfit_data::model::{AxisSource, Model, Point};
 use linkfit_data::trial::Trial;
@@ -153,6 +155,9 @@ pub struct GlobalReport {
     /// The markers it fitted (the model's, present in the trial and in a frame with their
     /// link), in solver order: label, segment index, position in the link (m), weight.
     pub markers: Vec<(String, usize, [f64; 3], f64)>,
+    /// The segments whose marker positions came from a static trial
+    /// ([`MarkerPositions::Static`]); the others' are the trial's means.
+    pub markers_from_static: Vec<String>,
     /// Per frame: status, iterations, start, residual RMS.
     pub frames: Vec<FrameReport>,
     /// Per marker (solver order), statistics of its residual (m) over the frames.
@@ -263,12 +268,38 @@ fn nearest_rotation(m: &Matrix3<f64>) -> Matrix3<f64> {
     }
 }
 
+/// Where the global solver takes each marker's position in its link from.
+#[derive(Debug, Clone, Copy)]
+pub enum MarkerPositions<'a> {
+    /// The trial itself: the marker's mean in the per-segment link frame, its v-marker
+    /// position (Eq. 8).
+    Trial,
+    /// A static (standing) trial, labels the model's: each segment's marker cluster as it is
+    /// there (its mean shape, [`ClusterReference::from_trial`]), placed onto the trial's mean
+    /// positions by a least-squares rigid fit, so that the shape is the undeformed standing one
+    /// and the frame the trial's. A segment with fewer than three of its markers in the static
+    /// trial keeps the trial's means.
+    Static(&'a Trial),
+}
+
 /// The global solver on `trial` (labels the model's), from the per-segment fit `chain_fit` of
-/// the same trial and model (see the module documentation).
+/// the same trial and model (see the module documentation), with the markers at their mean
+/// positions over the trial ([`MarkerPositions::Trial`]).
 pub fn solve_global(
     trial: &Trial,
     model: &Model,
     chain_fit: &Fit,
+    opts: &GlobalOptions,
+) -> Result<GlobalFit, GlobalError> {
+    solve_global_with(trial, model, chain_fit, MarkerPositions::Trial, opts)
+}
+
+/// [`solve_global`] with the markers' positions in their links taken from `markers`.
+pub fn solve_global_with(
+    trial: &Trial,
+    model: &Model,
+    chain_fit: &Fit,
+    markers_from: MarkerPositions<'_>,
     opts: &GlobalOptions,
 ) -> Result<GlobalFit, GlobalError> {
     let src = source_name(trial);
@@ -489,9 +520,11 @@ pub fn solve_global(
     let joints_report: Vec<GlobalJoint> = joints_out.into_iter().map(|(_, g)| g).collect();
 
     // Markers: the model's, at their v-marker positions in the per-segment link frames.
-    let mut markers = Vec::new();
+    let mut markers: Vec<ChainMarker> = Vec::new();
     let mut columns = Vec::new();
+    let mut from_static: Vec<String> = Vec::new();
     for (s, seg) in model.segments.iter().enumerate() {
+        let first = markers.len();
         for (k, name) in seg.markers.iter().enumerate() {
             let Some(col) = trial.markers.index_of(name) else {
                 continue;
@@ -510,6 +543,11 @@ pub fn solve_global(
                 weight: seg.weights.get(k).copied().unwrap_or(1.0),
             });
             columns.push(col);
+        }
+        if let MarkerPositions::Static(st) = markers_from {
+            if static_shape(st, &mut markers[first..]) {
+                from_static.push(seg.name.clone());
+            }
         }
     }
     let chain = Chain::new(links, markers).map_err(|error| match error {
@@ -692,12 +730,41 @@ pub fn solve_global(
                 )
             })
             .collect(),
+        markers_from_static: from_static,
         frames: solution.frames,
         marker_stats,
         frame_rms_stats,
         residuals,
     };
     Ok(GlobalFit { fit, report })
+}
+
+/// Replaces the positions of `markers` (one segment's, at the trial's means in its link frame)
+/// by the static trial's shape of them, rigidly fitted onto those means; false (nothing
+/// changed) when fewer than three of them are in the static trial or its shape is degenerate.
+fn static_shape(st: &Trial, markers: &mut [ChainMarker]) -> bool {
+    let (mut idx, mut which) = (Vec::new(), Vec::new());
+    for (k, m) in markers.iter().enumerate() {
+        if let Some(i) = st.markers.index_of(&m.name) {
+            idx.push(i);
+            which.push(k);
+        }
+    }
+    if idx.len() < 3 {
+        return false;
+    }
+    let Some(reference) = ClusterReference::from_trial(st, &idx) else {
+        return false;
+    };
+    let target: Vec<Vector3<f64>> = which.iter().map(|&k| markers[k].local).collect();
+    let all: Vec<usize> = (0..which.len()).collect();
+    let Ok(pose) = kabsch(&reference.shape, &target, &all) else {
+        return false;
+    };
+    for (i, &k) in which.iter().enumerate() {
+        markers[k].local = pose.transform(&reference.shape[i]);
+    }
+    true
 }
 
 /// Per-frame results as the fit's [`SegmentFrames`].

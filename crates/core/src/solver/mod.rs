@@ -31,7 +31,10 @@ pub mod so3;
 pub mod solve;
 
 pub use chain::{Chain, ChainError, ChainLink, ChainMarker, ChainState, JointType};
-pub use global::{solve_global, GlobalError, GlobalFit, GlobalOptions, GlobalReport};
+pub use global::{
+    solve_global, solve_global_with, GlobalError, GlobalFit, GlobalOptions, GlobalReport,
+    MarkerPositions,
+};
 pub use solve::{
     solve_frames, ChainSolution, ColdStart, FrameReport, FrameStatus, Observations, SolverOptions,
     Start,

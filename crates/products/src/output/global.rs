@@ -92,7 +92,8 @@ fn stats(s: &ErrorStats) -> Value {
 /// report `g`: its options, joints (type, axes in the link frames, where they came from, how
 /// far the per-segment motion was from the joint type), markers (segment, weight, position in
 /// the link, residual statistics), frames converged, iterations, the per-frame residual RMS,
-/// and the runs of frames that did not converge with their reason.
+/// the runs of frames that did not converge with their reason, and the segments whose marker
+/// positions came from a static trial.
 pub fn solver_json(fit: &Fit, solver: SolverChoice, g: Option<&GlobalReport>) -> Value {
     let Some(g) = g.filter(|_| solver == SolverChoice::Global) else {
         return json!({ "name": solver.as_str() });
@@ -153,6 +154,7 @@ pub fn solver_json(fit: &Fit, solver: SolverChoice, g: Option<&GlobalReport>) ->
         "iterations_max": max_it,
         "frame_residual_rms": stats(&g.frame_rms_stats),
         "not_converged": not_converged,
+        "markers_from_static": g.markers_from_static,
     })
 }
 
