@@ -380,3 +380,50 @@ fn ten_minute_trial_gives_a_small_report() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A pipeline fit with both solvers (`--compare-solvers`): the page's *Solvers side by side*
+/// section (one per-frame error plot, one plot per joint) draws and checks itself.
+#[test]
+fn report_with_both_solvers_checks_itself() {
+    use linkfit::pipeline::{run_trial, FitRequest, SolverChoice};
+    let sim = linkfit::simulate::simulate(&linkfit::simulate::SimOptions {
+        frames: 600,
+        noise_sd_m: 0.001,
+        artefact_m: 0.005,
+        ..Default::default()
+    })
+    .unwrap();
+    let req = FitRequest {
+        solver: SolverChoice::Global,
+        compare_solvers: true,
+        ..FitRequest::new("walk.c3d", "paper-right-leg")
+    };
+    let model = linkfit::model::load("paper-right-leg").unwrap();
+    let fitted = run_trial(&req, model, None, sim.trial, None).unwrap();
+    let data = ReportData::from_fitted(&fitted);
+    let c = data.comparison.as_ref().expect("comparison");
+    assert_eq!(c.solvers, ["global".to_string(), "per-segment".to_string()]);
+    assert_eq!(c.markers.len(), 14);
+    assert_eq!(c.angles.len(), 3);
+    let html = render_html(&data);
+    assert!(html.contains("id=\"solvers\""));
+    let Some(exe) = chromium() else {
+        println!("SKIPPED: chromium not found (apt-get install -y chromium)");
+        return;
+    };
+    let dir = temp_dir("report-solvers");
+    let page = dir.join("report.html");
+    write_report(&page, &data).unwrap();
+    let check = self_check(&exe, &page);
+    assert_eq!(check["ok"], true, "{check}");
+    // Fig. 3b (x, y, z), Fig. 3c, the angle plots (three joints, then the links in the lab),
+    // and the comparison: per-frame errors and three joints.
+    let angle_plots = data.angles.len() as u64;
+    assert_eq!(
+        check["plots"].as_u64().unwrap(),
+        3 + 1 + angle_plots + 1 + 3,
+        "{check}"
+    );
+    assert_eq!(check["plots_without_data"], 0);
+    let _ = std::fs::remove_dir_all(&dir);
+}
