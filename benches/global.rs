@@ -243,7 +243,7 @@ fn main() {
                 n as f64 / best.0,
                 best.1,
                 cold_r.map_or(String::new(), |(s, it)| format!(
-                    ", cold every frame {:>9.0} frames/s ({it:.2} it)",
+                    ", rigid start every frame {:>9.0} frames/s ({it:.2} it)",
                     n as f64 / s
                 ))
             );
