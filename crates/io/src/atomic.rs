@@ -1,9 +1,15 @@
 //! Atomic output: write to a temporary file beside the destination, then rename it into place,
 //! so that a crash or an error never leaves half a file where a finished one is expected.
+//!
+//! The temporary file's name is unique to the write: `.NAME.PID.N.tmp`, with the process id
+//! and a number counted per process, and it is created exclusively (`create_new`), so that
+//! threads and processes writing beside each other, even to the same destination, never
+//! write into one another's temporary file (the last rename wins, whole).
 
-use std::fs::{self, File};
+use std::fs::{self, File, OpenOptions};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use super::{Error, ErrorKind};
 
@@ -14,9 +20,11 @@ pub fn write_atomic<F>(path: &Path, fill: F) -> Result<(), Error>
 where
     F: FnOnce(&mut BufWriter<File>) -> std::io::Result<()>,
 {
-    let tmp = temp_path(path);
+    let (tmp, file) = match create_temp(path) {
+        Ok(t) => t,
+        Err(e) => return Err(Error::new(path, ErrorKind::Os(e))),
+    };
     let result = (|| -> std::io::Result<()> {
-        let file = File::create(&tmp)?;
         let mut w = BufWriter::with_capacity(1 << 20, file);
         fill(&mut w)?;
         w.flush()?;
@@ -38,15 +46,27 @@ pub fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
     write_atomic(path, |w| w.write_all(bytes))
 }
 
-fn temp_path(path: &Path) -> PathBuf {
+/// Writes counted per process, for unique temporary names.
+static WRITES: AtomicU64 = AtomicU64::new(0);
+
+/// Creates a new temporary file beside `path` under a name no other write uses.
+fn create_temp(path: &Path) -> std::io::Result<(PathBuf, File)> {
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let tmp_name = format!(".{name}.{}.tmp", std::process::id());
-    match path.parent() {
-        Some(dir) if !dir.as_os_str().is_empty() => dir.join(tmp_name),
-        _ => PathBuf::from(tmp_name),
+    loop {
+        let n = WRITES.fetch_add(1, Ordering::Relaxed);
+        let tmp_name = format!(".{name}.{}.{n}.tmp", std::process::id());
+        let tmp = match path.parent() {
+            Some(dir) if !dir.as_os_str().is_empty() => dir.join(tmp_name),
+            _ => PathBuf::from(tmp_name),
+        };
+        // A leftover of an earlier process with the same id: take the next number.
+        match OpenOptions::new().write(true).create_new(true).open(&tmp) {
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
+            r => return r.map(|f| (tmp, f)),
+        }
     }
 }
 
@@ -69,6 +89,48 @@ mod tests {
         assert_eq!(fs::read_dir(&dir).unwrap().count(), 1);
         write_bytes_atomic(&p, b"new").unwrap();
         assert_eq!(fs::read_to_string(&p).unwrap(), "new");
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn threads_writing_beside_each_other_never_collide() {
+        let dir = std::env::temp_dir().join(format!("linkfit-atomic-par-{}", std::process::id()));
+        let _ = fs::remove_dir_all(&dir);
+        fs::create_dir_all(&dir).unwrap();
+        let same = dir.join("same.txt");
+        // Eight threads, each writing its own file and the same file many times; every write
+        // holds a megabyte so that they overlap in time.
+        std::thread::scope(|s| {
+            for t in 0..8u8 {
+                let (dir, same) = (&dir, &same);
+                s.spawn(move || {
+                    let body = vec![b'a' + t; 1 << 20];
+                    for _ in 0..4 {
+                        write_bytes_atomic(&dir.join(format!("own-{t}.txt")), &body).unwrap();
+                        write_bytes_atomic(same, &body).unwrap();
+                    }
+                });
+            }
+        });
+        for t in 0..8u8 {
+            let own = fs::read(dir.join(format!("own-{t}.txt"))).unwrap();
+            assert!(own.len() == 1 << 20 && own.iter().all(|&c| c == b'a' + t));
+        }
+        // The shared file is one thread's whole content, never a mixture.
+        let s = fs::read(&same).unwrap();
+        assert_eq!(s.len(), 1 << 20);
+        assert!(s.iter().all(|&c| c == s[0]));
+        // No temporary file is left.
+        let names: Vec<String> = fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        assert_eq!(names.len(), 9, "{names:?}");
+        assert!(names.iter().all(|n| !n.ends_with(".tmp")), "{names:?}");
+        // Two temporary names for one destination differ.
+        let (a, _) = create_temp(&same).unwrap();
+        let (b, _) = create_temp(&same).unwrap();
+        assert_ne!(a, b);
         fs::remove_dir_all(&dir).unwrap();
     }
 }
