@@ -33,19 +33,10 @@ use linkfit_data::model::labels::LabelMap;
 use linkfit_data::Model;
 use linkfit_io::{Error, ErrorKind};
 
-/// The files a fit writes into its output folder (see [`linkfit_products::output::write_fit`]), and the
-/// report that may sit beside them. `--force` removes exactly these (and `batch.json`).
-pub const KNOWN_OUTPUTS: &[&str] = &[
-    "summary.json",
-    "poses.csv",
-    "angles.csv",
-    "joint_centres.trc",
-    "vmarkers.trc",
-    "report.html",
-    "angles.mot",
-    "fit.c3d",
-    "fit.bvh",
-];
+/// The files a fit writes into its output folder, and the report and exports that may sit
+/// beside them ([`linkfit_products::output::names`], the list the writers use). `--force`
+/// removes exactly these (and `batch.json`).
+pub const KNOWN_OUTPUTS: &[&str] = &linkfit_products::output::names::ALL;
 
 /// The name of the batch summary in the batch's output folder.
 pub const SUMMARY_FILE: &str = "batch.json";
@@ -375,19 +366,20 @@ pub fn fit_one(
     opts: &BatchOptions,
     out: &Path,
 ) -> Result<(Fit, Vec<PathBuf>), String> {
-    let trial = crate::pipeline::read_named(input).map_err(|e| e.to_string())?;
+    let rec = crate::pipeline::read_recording(input).map_err(|e| e.to_string())?;
     let req = FitRequest {
         trial: input.display().to_string(),
         ..opts.request.clone()
     };
-    let fitted = crate::pipeline::run_trial(
+    let mut fitted = crate::pipeline::run_trial(
         &req,
         model.clone(),
         opts.map.as_ref(),
-        trial,
+        rec.trial,
         opts.static_trial.clone(),
     )
     .map_err(|e| e.to_string())?;
+    fitted.read_warnings = rec.warnings;
     let written = crate::pipeline::write_outputs(out, &fitted)
         .map_err(|e| format!("writing the fit of {}: {e}", input.display()))?;
     Ok((fitted.fit, written))

@@ -114,7 +114,8 @@ pub fn run(req: &FitRequest) -> Result<FittedTrial, PipelineError> {
         .as_deref()
         .map(|s| read_named(Path::new(s)))
         .transpose()?;
-    let fitted = run_trial(req, model, map.as_ref(), rec.trial, static_trial)?;
+    let mut fitted = run_trial(req, model, map.as_ref(), rec.trial, static_trial)?;
+    fitted.read_warnings = rec.warnings;
     Ok(FittedTrial {
         fitted,
         c3d_parameters: rec.c3d,
@@ -122,7 +123,8 @@ pub fn run(req: &FitRequest) -> Result<FittedTrial, PipelineError> {
 }
 
 /// Fits an already-read trial (and static trial) with an already-loaded model: the part of
-/// [`run`] after I/O, for callers that hold the data in memory.
+/// [`run`] after I/O, for callers that hold the data in memory. The reader's warnings are the
+/// caller's to put in [`Fitted::read_warnings`].
 pub fn run_trial(
     req: &FitRequest,
     model: Model,
@@ -210,17 +212,19 @@ pub fn run_trial(
         kinematics,
         conditioning,
         notes,
+        read_warnings: Vec::new(),
     })
 }
 
 /// Writes the output folder of `f` into `dir` (see [`linkfit_products::output`]) and records the request
 /// (with absolute paths) under `input` in its `summary.json`. Returns the files written.
 pub fn write_outputs(dir: &Path, f: &Fitted) -> Result<Vec<PathBuf>, linkfit_io::Error> {
+    let input = f.request.with_absolute_paths();
     let extras = linkfit_products::output::Extras {
         kinematics: f.kinematics.as_ref(),
         conditioning: Some((&f.model, &f.conditioning)),
+        input: Some(&input),
+        read_warnings: &f.read_warnings,
     };
-    let written = linkfit_products::output::write_output(dir, &f.fit, extras)?;
-    linkfit_products::output::record_input(dir, &f.request.with_absolute_paths())?;
-    Ok(written)
+    linkfit_products::output::write_output(dir, &f.fit, extras)
 }

@@ -24,4 +24,8 @@ pub struct Fitted {
     pub conditioning: ConditionReport,
     /// Lines for the user: what calibration reconstructed, regression distances.
     pub notes: Vec<String>,
+    /// What the reader said about the trial file: a header that disagrees with the data, a
+    /// frame count taken from another parameter... (`linkfit_io::Recording::warnings`); empty
+    /// for a trial made in memory. `summary.json` lists them first under `warnings`.
+    pub read_warnings: Vec<String>,
 }

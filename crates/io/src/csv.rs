@@ -20,7 +20,7 @@ use std::io::Write;
 use std::path::Path;
 
 use super::atomic::write_atomic;
-use super::trc::{push_number, push_u64};
+use super::number::{push_significant, push_u64};
 use super::{Error, ErrorKind};
 use linkfit_data::trial::Trial;
 
@@ -55,14 +55,14 @@ pub fn write_to<W: Write>(w: &mut W, trial: &Trial) -> std::io::Result<()> {
     for f in 0..m.n_frames() {
         push_u64(&mut buf, u64::from(trial.first_frame) + f as u64);
         buf.push(b',');
-        push_number(&mut buf, f as f64 / trial.point_rate_hz);
+        push_significant(&mut buf, f as f64 / trial.point_rate_hz);
         for p in &raw[f * n_markers..(f + 1) * n_markers] {
             if p[0].is_nan() {
                 buf.extend_from_slice(b",,,");
             } else {
                 for &c in p {
                     buf.push(b',');
-                    push_number(&mut buf, c);
+                    push_significant(&mut buf, c);
                 }
             }
         }

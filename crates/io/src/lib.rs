@@ -11,6 +11,7 @@
 pub mod atomic;
 pub mod c3d;
 pub mod csv;
+pub mod number;
 pub mod trc;
 
 use std::path::{Path, PathBuf};
@@ -112,17 +113,23 @@ pub struct Recording {
     pub trial: Trial,
     /// The C3D parameter section, when the file was a C3D.
     pub c3d: Option<c3d::Parameters>,
+    /// What the reader had to resolve, one line each: a header or a count that the data
+    /// contradict, a frame count read from another parameter than the usual one... Empty for
+    /// a file that says what it holds.
+    pub warnings: Vec<String>,
 }
 
-/// Reads a trial and its format's detail from a C3D or TRC file, chosen by extension.
+/// Reads a trial, its format's detail and the reader's warnings from a C3D or TRC file, chosen
+/// by extension.
 pub fn read(path: impl AsRef<Path>) -> Result<Recording, Error> {
     let path = path.as_ref();
     match FileKind::from_path(path)? {
-        FileKind::C3d => c3d::read_with_parameters(path).map(|(trial, p)| Recording {
+        FileKind::C3d => c3d::read_recording(path),
+        FileKind::Trc => trc::read_with_warnings(path).map(|(trial, warnings)| Recording {
             trial,
-            c3d: Some(p),
+            c3d: None,
+            warnings,
         }),
-        FileKind::Trc => trc::read(path).map(|trial| Recording { trial, c3d: None }),
         FileKind::Csv => Err(Error::new(
             path,
             ErrorKind::Unsupported("CSV is an output format; read C3D or TRC".into()),

@@ -67,6 +67,7 @@ use std::io::Write;
 use std::path::Path;
 
 use super::atomic::write_atomic;
+use super::number::{push_significant, push_u64};
 use super::{Error, ErrorKind};
 use linkfit_data::trial::{Format, LengthUnit, Markers, Trial};
 
@@ -92,44 +93,123 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<(Trial, Vec<String>), Error> {
 
 /// Writes `trial` as a TRC file at `path` (see the module documentation), atomically.
 pub fn write(path: &Path, trial: &Trial) -> Result<(), Error> {
-    check_writable(trial).map_err(|m| Error::new(path, ErrorKind::Unwritable(m)))?;
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    write_atomic(path, |w| write_to(w, trial, &name))
+    let name = file_name_of(path);
+    let layout = Layout::of_trial(trial, &name);
+    layout
+        .check()
+        .map_err(|m| Error::new(path, ErrorKind::Unwritable(m)))?;
+    write_atomic(path, |w| write_frames_to(w, &layout, trial_rows(trial)))
 }
 
 /// Writes `trial` as TRC text to `w`; `file_name` goes on line 1.
 /// Fails with `InvalidInput` if the trial has no frames or no positive finite rate.
 pub fn write_to<W: Write>(w: &mut W, trial: &Trial, file_name: &str) -> std::io::Result<()> {
-    check_writable(trial).map_err(std::io::Error::other)?;
-    let m = &trial.markers;
-    let n_markers = m.n_markers();
-    let n_frames = m.n_frames();
-    let rate = trial.point_rate_hz;
-    let per_metre = per_metre(trial.units);
-    let mut buf: Vec<u8> = Vec::with_capacity(1 << 16);
+    let layout = Layout::of_trial(trial, file_name);
+    layout.check().map_err(std::io::Error::other)?;
+    write_frames_to(w, &layout, trial_rows(trial))
+}
+
+/// What a TRC file says besides its rows: for writers whose points are computed frame by
+/// frame ([`write_frames`]) rather than held in a [`Trial`].
+#[derive(Debug, Clone, Copy)]
+pub struct Layout<'a> {
+    /// The file name written on line 1.
+    pub file_name: &'a str,
+    /// Point rate, Hz (`DataRate`, `CameraRate`, `OrigDataRate`).
+    pub rate_hz: f64,
+    /// The file's number of the first frame (`Frame#` of the first row).
+    pub first_frame: u32,
+    /// The unit the file is written in (positions are given in metres).
+    pub units: LengthUnit,
+    /// One label per point.
+    pub labels: &'a [String],
+    /// Rows.
+    pub n_frames: usize,
+}
+
+impl<'a> Layout<'a> {
+    /// The layout of `trial`'s file.
+    pub fn of_trial(trial: &'a Trial, file_name: &'a str) -> Layout<'a> {
+        Layout {
+            file_name,
+            rate_hz: trial.point_rate_hz,
+            first_frame: trial.first_frame,
+            units: trial.units,
+            labels: trial.markers.labels(),
+            n_frames: trial.n_frames(),
+        }
+    }
+
+    fn check(&self) -> Result<(), String> {
+        if !(self.rate_hz.is_finite() && self.rate_hz > 0.0) {
+            return Err(format!(
+                "the point rate {} Hz is not a positive number",
+                self.rate_hz
+            ));
+        }
+        if self.n_frames == 0 {
+            return Err("the trial has no frames".into());
+        }
+        Ok(())
+    }
+}
+
+/// Writes a TRC file at `path` atomically (see the module documentation), whose rows
+/// `row(frame, points)` fills: frame is 0-based, `points` has one entry per label, positions in
+/// metres (global), any NaN component making a sample missing. Nothing is allocated per frame.
+pub fn write_frames<F>(path: &Path, layout: &Layout<'_>, row: F) -> Result<(), Error>
+where
+    F: FnMut(usize, &mut [[f64; 3]]),
+{
+    layout
+        .check()
+        .map_err(|m| Error::new(path, ErrorKind::Unwritable(m)))?;
+    write_atomic(path, |w| write_frames_to(w, layout, row))
+}
+
+fn file_name_of(path: &Path) -> String {
+    path.file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default()
+}
+
+/// The rows of a trial, for [`write_frames_to`].
+fn trial_rows(trial: &Trial) -> impl FnMut(usize, &mut [[f64; 3]]) + '_ {
+    let n = trial.markers.n_markers();
+    let raw = trial.markers.raw_metres();
+    move |f, points| points.copy_from_slice(&raw[f * n..(f + 1) * n])
+}
+
+/// [`write_frames`] into `w`.
+fn write_frames_to<W: Write, F>(w: &mut W, layout: &Layout<'_>, mut row: F) -> std::io::Result<()>
+where
+    F: FnMut(usize, &mut [[f64; 3]]),
+{
+    let n_markers = layout.labels.len();
+    let n_frames = layout.n_frames;
+    let rate = layout.rate_hz;
+    let per_metre = per_metre(layout.units);
+    let mut buf: Vec<u8> = Vec::with_capacity(1 << 17);
 
     buf.extend_from_slice(b"PathFileType\t4\t(X/Y/Z)\t");
-    push_clean(&mut buf, file_name);
+    push_clean(&mut buf, layout.file_name);
     buf.extend_from_slice(
         b"\nDataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\t\
           OrigDataStartFrame\tOrigNumFrames\n",
     );
     for v in [rate, rate] {
-        push_number(&mut buf, v);
+        push_significant(&mut buf, v);
         buf.push(b'\t');
     }
     write!(
         buf,
         "{n_frames}\t{n_markers}\t{}\t",
-        trial.units.as_str().to_ascii_lowercase()
+        layout.units.as_str().to_ascii_lowercase()
     )?;
-    push_number(&mut buf, rate);
-    writeln!(buf, "\t{}\t{n_frames}", trial.first_frame)?;
+    push_significant(&mut buf, rate);
+    writeln!(buf, "\t{}\t{n_frames}", layout.first_frame)?;
     buf.extend_from_slice(b"Frame#\tTime");
-    for (k, label) in m.labels().iter().enumerate() {
+    for (k, label) in layout.labels.iter().enumerate() {
         buf.push(b'\t');
         if label.trim().is_empty() {
             write!(buf, "Unlabel#{}", k + 1)?;
@@ -144,18 +224,19 @@ pub fn write_to<W: Write>(w: &mut W, trial: &Trial, file_name: &str) -> std::io:
     }
     buf.extend_from_slice(b"\n\n");
 
-    let raw = m.raw_metres();
+    let mut points = vec![MISSING; n_markers];
     for f in 0..n_frames {
-        push_u64(&mut buf, u64::from(trial.first_frame) + f as u64);
+        row(f, &mut points);
+        push_u64(&mut buf, u64::from(layout.first_frame) + f as u64);
         buf.push(b'\t');
-        push_number(&mut buf, f as f64 / rate);
-        for p in &raw[f * n_markers..(f + 1) * n_markers] {
-            if p[0].is_nan() {
+        push_significant(&mut buf, f as f64 / rate);
+        for p in &points {
+            if !(p[0].is_finite() && p[1].is_finite() && p[2].is_finite()) {
                 buf.extend_from_slice(b"\t\t\t");
             } else {
                 for c in p {
                     buf.push(b'\t');
-                    push_number(&mut buf, c * per_metre);
+                    push_significant(&mut buf, c * per_metre);
                 }
             }
         }
@@ -166,19 +247,6 @@ pub fn write_to<W: Write>(w: &mut W, trial: &Trial, file_name: &str) -> std::io:
         }
     }
     w.write_all(&buf)
-}
-
-fn check_writable(trial: &Trial) -> Result<(), String> {
-    if !(trial.point_rate_hz.is_finite() && trial.point_rate_hz > 0.0) {
-        return Err(format!(
-            "the point rate {} Hz is not a positive number",
-            trial.point_rate_hz
-        ));
-    }
-    if trial.n_frames() == 0 {
-        return Err("the trial has no frames".into());
-    }
-    Ok(())
 }
 
 /// File units per metre (1000 for mm).
@@ -212,112 +280,6 @@ const POW10: [f64; 23] = [
     1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
     1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
 ];
-
-/// Significant digits written for a number.
-const SIG_DIGITS: i32 = 12;
-
-/// Appends a finite number with [`SIG_DIGITS`] significant digits in plain decimal notation,
-/// trailing zeros dropped (`246.329`, `-0.0517`, `0`), or in exponent notation (`-1e-4`,
-/// `2.5e15`, same digits) below 1e-3 or from 1e15 in magnitude. Non-finite values are written `NaN`.
-pub(crate) fn push_number(buf: &mut Vec<u8>, v: f64) {
-    if v == 0.0 {
-        buf.push(b'0');
-        return;
-    }
-    if !v.is_finite() {
-        buf.extend_from_slice(b"NaN");
-        return;
-    }
-    let a = v.abs();
-    if !(1e-3..1e15).contains(&a) {
-        let t = format!("{:.*e}", (SIG_DIGITS - 1) as usize, v);
-        let (mant, exp) = t.split_once('e').unwrap_or((&t, "0"));
-        let mant = if mant.contains('.') {
-            mant.trim_end_matches('0').trim_end_matches('.')
-        } else {
-            mant
-        };
-        buf.extend_from_slice(mant.as_bytes());
-        buf.push(b'e');
-        buf.extend_from_slice(exp.as_bytes());
-        return;
-    }
-    // e: digits before the decimal point, 10^(e-1) <= a < 10^e (e <= 0 below 1).
-    let e: i32 = if a >= 1.0 {
-        let mut e = 1;
-        while e < 16 && a >= POW10[e as usize] {
-            e += 1;
-        }
-        e
-    } else if a >= 0.1 {
-        0
-    } else if a >= 0.01 {
-        -1
-    } else {
-        -2
-    };
-    let decimals = (SIG_DIGITS - e).max(0) as usize;
-    let scaled = (a * POW10[decimals]).round() as u64;
-    // Digits of `scaled`, right-aligned, at least `decimals + 1` of them.
-    let mut digits = [b'0'; 24];
-    let mut start = write_digits(&mut digits, scaled);
-    start = start.min(digits.len() - decimals - 1);
-    let mut end = digits.len();
-    let point = end - decimals;
-    while end > point && digits[end - 1] == b'0' {
-        end -= 1;
-    }
-    let mut out = [0u8; 32];
-    let mut n = 0;
-    if v < 0.0 && scaled != 0 {
-        out[0] = b'-';
-        n = 1;
-    }
-    let int = &digits[start..point];
-    out[n..n + int.len()].copy_from_slice(int);
-    n += int.len();
-    if end > point {
-        out[n] = b'.';
-        n += 1;
-        let frac = &digits[point..end];
-        out[n..n + frac.len()].copy_from_slice(frac);
-        n += frac.len();
-    }
-    buf.extend_from_slice(&out[..n]);
-}
-
-/// Two-digit decimal strings "00" to "99".
-const DIGIT_PAIRS: &[u8; 200] = b"0001020304050607080910111213141516171819\
-    2021222324252627282930313233343536373839404142434445464748495051525354555657585960616263646566676869\
-    707172737475767778798081828384858687888990919293949596979899";
-
-/// Writes the decimal digits of `n` right-aligned at the end of `buf`; returns where they start.
-#[inline]
-fn write_digits(buf: &mut [u8; 24], mut n: u64) -> usize {
-    let mut i = buf.len();
-    while n >= 100 {
-        let r = (n % 100) as usize * 2;
-        n /= 100;
-        i -= 2;
-        buf[i..i + 2].copy_from_slice(&DIGIT_PAIRS[r..r + 2]);
-    }
-    if n >= 10 {
-        let r = n as usize * 2;
-        i -= 2;
-        buf[i..i + 2].copy_from_slice(&DIGIT_PAIRS[r..r + 2]);
-    } else {
-        i -= 1;
-        buf[i] = b'0' + n as u8;
-    }
-    i
-}
-
-/// Appends an unsigned integer in decimal.
-pub(crate) fn push_u64(buf: &mut Vec<u8>, n: u64) {
-    let mut digits = [0u8; 24];
-    let start = write_digits(&mut digits, n);
-    buf.extend_from_slice(&digits[start..]);
-}
 
 /// A cell as a number: `Ok(None)` for a missing value (empty, `NaN` in any case),
 /// `Err(())` for text that is not a number.
@@ -1213,7 +1175,7 @@ mod tests {
     fn numbers_are_written_with_twelve_significant_digits() {
         let s = |v: f64| {
             let mut b = Vec::new();
-            push_number(&mut b, v);
+            push_significant(&mut b, v);
             String::from_utf8(b).unwrap()
         };
         assert_eq!(s(246.329), "246.329");
@@ -1290,11 +1252,15 @@ mod tests {
         assert_eq!(lines[4], "\t\tX1\tY1\tZ1\tX2\tY2\tZ2");
         assert_eq!(lines[5], "");
         assert_eq!(lines[6], "23\t0\t246.329\t-29.647\t1500\t\t\t");
+        // 1 / 119.88012 is 0.00834166665832499973... exactly: 12 digits end in 2 (rounding
+        // the scaled product, 834166665832.5, would give 3). 119.88012 Hz makes such near-ties.
         assert_eq!(
             lines[7],
-            "24\t0.00834166665833\t\t\t\t-1e-4\t12345.6789012\t0"
+            "24\t0.00834166665832\t\t\t\t-1e-4\t12345.6789012\t0"
         );
-        assert_eq!(lines[8], "25\t0.0166833333167\t\t\t\t\t\t");
+        // 2 / 119.88012 is 0.01668333331664999946... exactly (the scaled product rounds to
+        // 166833333166.5, which is not the value).
+        assert_eq!(lines[8], "25\t0.0166833333166\t\t\t\t\t\t");
     }
 
     #[test]

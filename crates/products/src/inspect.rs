@@ -29,6 +29,7 @@ use std::ops::Range;
 use serde::Serialize;
 
 use linkfit_data::trial::{Format, LengthUnit, Markers, Trial};
+use linkfit_io::Recording;
 
 /// The summary of a trial. Frame indices are 0-based positions in the trial (add
 /// `first_frame` for the file's frame numbers); times are seconds.
@@ -122,23 +123,42 @@ pub struct EventSummary {
 
 /// Summarises `trial` (see the module documentation).
 pub fn inspect(trial: &Trial) -> Inspection {
+    inspect_with(trial, false).0
+}
+
+/// What `linkfit inspect` prints for a file read as `rec`: [`inspect`] with samples at exactly
+/// (0, 0, 0) counted as missing (occlusions as some exporters write them, and as the fit takes
+/// them), and as warnings what the reader said ([`linkfit_io::Recording::warnings`]) and how
+/// many such samples there were.
+pub fn inspect_recording(rec: &Recording) -> Inspection {
+    let (mut i, zeros) = inspect_with(&rec.trial, true);
+    i.warnings = rec.warnings.clone();
+    if zeros > 0 {
+        i.warnings.push(format!(
+            "{zeros} samples at exactly (0, 0, 0) counted as missing (occlusions written as zeros)"
+        ));
+    }
+    i
+}
+
+/// [`inspect`], taking samples at exactly (0, 0, 0) as missing when `zeros_as_missing`; also
+/// returns how many there were.
+fn inspect_with(trial: &Trial, zeros_as_missing: bool) -> (Inspection, usize) {
     let m = &trial.markers;
-    let markers = (0..m.n_markers())
-        .map(|k| {
-            let g = gaps(m, k);
-            let first_valid = (0..m.n_frames()).find(|&f| m.is_present(f, k));
-            let last_valid = (0..m.n_frames()).rev().find(|&f| m.is_present(f, k));
-            MarkerSummary {
-                label: m.labels()[k].clone(),
-                valid_frames: m.valid_frames(k),
-                gaps: g.len(),
-                longest_gap: g.iter().map(|r| r.len()).max().unwrap_or(0),
-                first_valid,
-                last_valid,
-            }
+    let (presence, zeros) = presence(m, zeros_as_missing);
+    let markers = presence
+        .iter()
+        .zip(m.labels())
+        .map(|(p, label)| MarkerSummary {
+            label: label.clone(),
+            valid_frames: p.valid,
+            gaps: p.gaps,
+            longest_gap: p.longest_gap,
+            first_valid: p.first,
+            last_valid: p.last,
         })
         .collect();
-    Inspection {
+    let inspection = Inspection {
         file: trial.source.clone(),
         format: trial.format,
         point_rate_hz: trial.point_rate_hz,
@@ -177,7 +197,103 @@ pub fn inspect(trial: &Trial) -> Inspection {
             })
             .collect(),
         warnings: Vec::new(),
+    };
+    (inspection, zeros)
+}
+
+/// One marker's presence over a run of frames: what [`MarkerSummary`] reports, in a form two
+/// consecutive runs merge into one ([`Presence::then`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct Presence {
+    valid: usize,
+    first: Option<usize>,
+    last: Option<usize>,
+    gaps: usize,
+    longest_gap: usize,
+}
+
+impl Presence {
+    /// Frame `f` (after every frame seen so far) holds a sample.
+    #[inline]
+    fn present(&mut self, f: usize) {
+        match self.last {
+            Some(l) if f > l + 1 => {
+                self.gaps += 1;
+                self.longest_gap = self.longest_gap.max(f - l - 1);
+            }
+            None => self.first = Some(f),
+            _ => {}
+        }
+        self.last = Some(f);
+        self.valid += 1;
     }
+
+    /// This run followed by `next` (whose frames all come after this one's).
+    fn then(self, next: Presence) -> Presence {
+        let between = match (self.last, next.first) {
+            (Some(l), Some(f)) if f > l + 1 => Some(f - l - 1),
+            _ => None,
+        };
+        Presence {
+            valid: self.valid + next.valid,
+            first: self.first.or(next.first),
+            last: next.last.or(self.last),
+            gaps: self.gaps + next.gaps + usize::from(between.is_some()),
+            longest_gap: self
+                .longest_gap
+                .max(next.longest_gap)
+                .max(between.unwrap_or(0)),
+        }
+    }
+}
+
+/// Frames per piece of [`presence`]'s work.
+const CHUNK_FRAMES: usize = 4096;
+
+/// Every marker's presence, in one pass over the frame-major samples (in pieces of frames in
+/// parallel for long trials), and the number of samples at exactly (0, 0, 0) taken as missing
+/// when `zeros_as_missing`.
+fn presence(m: &Markers, zeros_as_missing: bool) -> (Vec<Presence>, usize) {
+    use rayon::prelude::*;
+    let nm = m.n_markers();
+    if nm == 0 {
+        return (Vec::new(), 0);
+    }
+    let raw = m.raw_metres();
+    let piece = |(c, frames): (usize, &[[f64; 3]])| {
+        let mut p = vec![Presence::default(); nm];
+        let mut zeros = 0;
+        for (k, frame) in frames.chunks_exact(nm).enumerate() {
+            let f = c * CHUNK_FRAMES + k;
+            for (p, s) in p.iter_mut().zip(frame) {
+                if !s[0].is_nan() {
+                    if zeros_as_missing && *s == [0.0; 3] {
+                        zeros += 1;
+                    } else {
+                        p.present(f);
+                    }
+                }
+            }
+        }
+        (p, zeros)
+    };
+    let pieces: Vec<(Vec<Presence>, usize)> = if m.n_frames() <= CHUNK_FRAMES {
+        vec![piece((0, raw))]
+    } else {
+        raw.par_chunks(CHUNK_FRAMES * nm)
+            .enumerate()
+            .map(piece)
+            .collect()
+    };
+    let mut total = vec![Presence::default(); nm];
+    let mut zeros = 0;
+    for (p, z) in pieces {
+        for (t, p) in total.iter_mut().zip(p) {
+            *t = t.then(p);
+        }
+        zeros += z;
+    }
+    (total, zeros)
 }
 
 /// The gaps of `marker`: maximal runs of missing frames (0-based frame ranges) with a valid
@@ -486,5 +602,82 @@ mod tests {
             text.contains("markers      3 (1 complete, 1 never present)"),
             "{text}"
         );
+    }
+}
+
+#[cfg(test)]
+mod presence_tests {
+    use super::*;
+    use nalgebra::Vector3;
+
+    /// Presence by the definitions, marker by marker (independent of the one-pass merge).
+    fn brute(
+        m: &Markers,
+        k: usize,
+        zeros: bool,
+    ) -> (usize, Option<usize>, Option<usize>, usize, usize) {
+        let present: Vec<bool> = (0..m.n_frames())
+            .map(|f| {
+                m.get(f, k)
+                    .is_some_and(|p| !(zeros && p == Vector3::zeros()))
+            })
+            .collect();
+        let valid = present.iter().filter(|&&p| p).count();
+        let first = present.iter().position(|&p| p);
+        let last = present.iter().rposition(|&p| p);
+        let (mut gaps, mut longest) = (0, 0);
+        if let (Some(a), Some(b)) = (first, last) {
+            let mut run = 0;
+            for &p in &present[a..=b] {
+                if p {
+                    if run > 0 {
+                        gaps += 1;
+                        longest = longest.max(run);
+                    }
+                    run = 0;
+                } else {
+                    run += 1;
+                }
+            }
+        }
+        (valid, first, last, gaps, longest)
+    }
+
+    #[test]
+    fn one_pass_in_pieces_equals_the_definitions() {
+        // Longer than several pieces, with runs across piece boundaries.
+        let n = 3 * CHUNK_FRAMES + 123;
+        let mut m = Markers::new((0..4).map(|i| format!("M{i}")).collect(), n);
+        for f in 0..n {
+            // M0: a gap straddling the first boundary; M1: present on one frame only;
+            // M2: every third frame, zeros on every seventh; M3: never.
+            if !(CHUNK_FRAMES - 10..CHUNK_FRAMES + 20).contains(&f) {
+                m.set(f, 0, Some(Vector3::new(1.0, 0.0, 0.0)));
+            }
+            if f == 2 * CHUNK_FRAMES {
+                m.set(f, 1, Some(Vector3::new(0.0, 1.0, 0.0)));
+            }
+            if f % 3 == 0 {
+                let p = if f % 7 == 0 {
+                    Vector3::zeros()
+                } else {
+                    Vector3::new(0.0, 0.0, 1.0)
+                };
+                m.set(f, 2, Some(p));
+            }
+        }
+        for zeros in [false, true] {
+            let (p, z) = presence(&m, zeros);
+            for (k, p) in p.iter().enumerate() {
+                let got = (p.valid, p.first, p.last, p.gaps, p.longest_gap);
+                assert_eq!(got, brute(&m, k, zeros), "marker {k}, zeros {zeros}");
+            }
+            let want_zeros = if zeros {
+                (0..n).filter(|f| f % 21 == 0).count()
+            } else {
+                0
+            };
+            assert_eq!(z, want_zeros);
+        }
     }
 }

@@ -70,14 +70,16 @@ fn check_input(path: &Path) -> anyhow::Result<()> {
     }
 }
 
-/// Reads a C3D or TRC file, with the reader's warnings (TRC only; C3D reports none yet).
+/// Reads a C3D or TRC file, with the reader's warnings.
 pub fn read_input(path: &Path) -> anyhow::Result<(Trial, Vec<String>)> {
+    let rec = read_recording(path)?;
+    Ok((rec.trial, rec.warnings))
+}
+
+/// Reads a C3D or TRC file: the trial, its format's detail and the reader's warnings.
+pub fn read_recording(path: &Path) -> anyhow::Result<io::Recording> {
     check_input(path)?;
-    let kind = FileKind::from_path(path)?;
-    Ok(match kind {
-        FileKind::Trc => io::trc::read_with_warnings(path)?,
-        _ => (io::read_trial(path)?, Vec::new()),
-    })
+    Ok(io::read(path)?)
 }
 
 /// Whether `a` and `b` name the same file (after resolving links; by device and inode on Unix).

@@ -80,7 +80,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let dir = args.out.join(format!("fit-{}", choice.as_str()));
         linkfit::pipeline::write_outputs(&dir, &fitted)
             .with_context(|| format!("writing {}", dir.display()))?;
-        crate::report::write(&dir.join("report.html"), &fitted, None)?;
+        crate::report::write(&dir.join(linkfit::output::names::REPORT), &fitted, None)?;
         if choice == FrameChoice::Triad {
             println!("── fit with the paper's triads ({}) ──", dir.display());
             print!("{}", linkfit::output::summary_text(&fitted.fit));

@@ -138,7 +138,12 @@ fn run_single(
 ) -> anyhow::Result<()> {
     let rec = linkfit::pipeline::read_recording(trial_path)?;
     let req = request(args, trial_path);
-    let fitted = linkfit::pipeline::run_trial(&req, model, map.as_ref(), rec.trial, static_trial)?;
+    let mut fitted =
+        linkfit::pipeline::run_trial(&req, model, map.as_ref(), rec.trial, static_trial)?;
+    fitted.read_warnings = rec.warnings;
+    for w in &fitted.read_warnings {
+        eprintln!("warning: {}: {w}", trial_path.display());
+    }
     let fitted = linkfit::pipeline::FittedTrial {
         fitted,
         c3d_parameters: rec.c3d,
@@ -158,7 +163,7 @@ fn run_single(
         println!("  {}", p.display());
     }
     if args.report {
-        let page = args.out.join("report.html");
+        let page = args.out.join(linkfit::output::names::REPORT);
         crate::report::write(&page, &fitted, args.skin.as_deref())?;
         println!("  {}", page.display());
     }

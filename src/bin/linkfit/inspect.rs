@@ -21,29 +21,17 @@ pub struct Args {
 
 /// Runs `linkfit inspect`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let (mut trial, mut warnings) = crate::convert::read_input(&args.file)?;
+    let rec = crate::convert::read_recording(&args.file)?;
     // As the fit does: a sample at exactly (0, 0, 0) is an occlusion, not data.
-    let zeros = linkfit::condition::ConditionOptions {
-        zeros_as_missing: true,
-        ..linkfit::condition::ConditionOptions::default()
-    };
-    let report = linkfit::condition::condition(&mut trial, &zeros)
-        .with_context(|| format!("checking {}", args.file.display()))?;
-    if report.zero_samples > 0 {
-        warnings.push(format!(
-            "{} samples at exactly (0, 0, 0) counted as missing (occlusions written as zeros)",
-            report.zero_samples
-        ));
-    }
-    let mut inspection = linkfit::inspect::inspect(&trial);
+    let inspection = linkfit::inspect::inspect_recording(&rec);
+    drop(rec);
     let text = if args.json {
-        inspection.warnings = warnings;
         let mut json =
             serde_json::to_string_pretty(&inspection).context("serialising the summary")?;
         json.push('\n');
         json
     } else {
-        for w in warnings {
+        for w in &inspection.warnings {
             eprintln!("warning: {}: {w}", args.file.display());
         }
         inspection.to_string()

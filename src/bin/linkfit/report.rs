@@ -63,7 +63,9 @@ pub fn write(path: &Path, f: &Fitted, skin: Option<&str>) -> anyhow::Result<()> 
 /// Runs `linkfit report`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let fitted = refit(&args.dir)?;
-    let path = args.out.unwrap_or_else(|| args.dir.join("report.html"));
+    let path = args
+        .out
+        .unwrap_or_else(|| args.dir.join(linkfit::output::names::REPORT));
     write(&path, &fitted, args.skin.as_deref())?;
     println!("wrote {}", path.display());
     Ok(())

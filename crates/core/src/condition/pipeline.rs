@@ -146,6 +146,121 @@ pub fn condition(
     let pad_len = filter
         .as_ref()
         .map(|f| opts.pad_len.unwrap_or_else(|| f.default_pad_len()));
+    let (per_marker, zero_samples) = if opts.fill_gaps_max_frames.is_none() && filter.is_none() {
+        detect_gaps(trial, opts.zeros_as_missing)
+    } else {
+        fill_and_filter(trial, opts, filter.as_ref(), pad_len)
+    };
+    let report_markers: Vec<MarkerCondition> = per_marker
+        .into_iter()
+        .zip(trial.markers.labels())
+        .map(
+            |((gaps, filled, runs, missing_frames), label)| MarkerCondition {
+                label: label.clone(),
+                gaps,
+                filled,
+                missing_frames,
+                filtered_runs: runs.filtered,
+                unfiltered_runs: runs.too_short,
+            },
+        )
+        .collect();
+    Ok(ConditionReport {
+        source: trial.source.clone(),
+        n_frames: trial.markers.n_frames(),
+        first_frame: trial.first_frame,
+        rate_hz: trial.point_rate_hz,
+        options: opts.clone(),
+        zero_samples,
+        filter: filter.map(|f| FilterSummary {
+            order: f.order(),
+            cutoff_hz: f.cutoff_hz(),
+            convention: f.convention(),
+            design_cutoff_hz: f.design_cutoff_hz(),
+            zero_lag_gain_at_cutoff: f.zero_lag_gain(f.cutoff_hz()),
+            pad_len: pad_len.unwrap_or(0),
+        }),
+        filled_samples: report_markers
+            .iter()
+            .flat_map(|m| &m.filled)
+            .map(|r| r.len())
+            .sum(),
+        missing_samples: report_markers.iter().map(|m| m.missing_frames).sum(),
+        markers: report_markers,
+    })
+}
+
+/// One marker's part of the report: its gaps with what became of them, the ranges filled,
+/// the runs filtered or not, and the frames still missing.
+type MarkerOutcome = (Vec<GapStatus>, Vec<FrameRange>, FilterRuns, usize);
+
+/// Gap detection alone (no filling, no filtering: what `linkfit fit` does by default), in one
+/// pass over the frame-major samples: every marker's gaps and missing frames, and, with
+/// `zeros_as_missing`, samples at exactly (0, 0, 0) made missing first. Returns the markers'
+/// outcomes and the number of such samples. The same gaps as [`gaps_of`] per marker, without
+/// copying the trajectories into columns.
+fn detect_gaps(trial: &mut Trial, zeros_as_missing: bool) -> (Vec<MarkerOutcome>, usize) {
+    let nm = trial.markers.n_markers();
+    let n = trial.markers.n_frames();
+    // Per marker: the first frame of the gap being scanned, the gaps, the missing frames.
+    let mut open: Vec<Option<usize>> = vec![None; nm];
+    let mut gaps: Vec<Vec<GapStatus>> = vec![Vec::new(); nm];
+    let mut missing = vec![0usize; nm];
+    let mut zeros: Vec<(usize, usize)> = Vec::new();
+    let close = |start: usize, end: usize| GapStatus {
+        start,
+        len: end - start,
+        kind: match (start == 0, end == n) {
+            (true, true) => GapKind::Whole,
+            (true, false) => GapKind::Start,
+            (false, true) => GapKind::End,
+            (false, false) => GapKind::Interior,
+        },
+        fill: FillOutcome::NotRequested,
+    };
+    if nm > 0 {
+        for (f, frame) in trial.markers.raw_metres().chunks_exact(nm).enumerate() {
+            for (m, p) in frame.iter().enumerate() {
+                let mut present = present(p);
+                if present && zeros_as_missing && *p == [0.0; 3] {
+                    zeros.push((f, m));
+                    present = false;
+                }
+                match (present, open[m]) {
+                    (false, None) => open[m] = Some(f),
+                    (true, Some(start)) => {
+                        gaps[m].push(close(start, f));
+                        open[m] = None;
+                    }
+                    _ => {}
+                }
+                missing[m] += usize::from(!present);
+            }
+        }
+    }
+    for (m, g) in gaps.iter_mut().enumerate() {
+        if let Some(start) = open[m] {
+            g.push(close(start, n));
+        }
+    }
+    for &(f, m) in &zeros {
+        trial.markers.set(f, m, None);
+    }
+    let outcomes = gaps
+        .into_iter()
+        .zip(missing)
+        .map(|(g, miss)| (g, Vec::new(), FilterRuns::default(), miss))
+        .collect();
+    (outcomes, zeros.len())
+}
+
+/// Filling and filtering, marker by marker in parallel over contiguous columns.
+fn fill_and_filter(
+    trial: &mut Trial,
+    opts: &ConditionOptions,
+    filter: Option<&Butterworth>,
+    pad_len: Option<usize>,
+) -> (Vec<MarkerOutcome>, usize) {
     let mut cols = columns(&trial.markers);
     let mut zero_samples = 0;
     if opts.zeros_as_missing {
@@ -186,7 +301,7 @@ pub fn condition(
                     Vec::new(),
                 ),
             };
-            let runs = match &filter {
+            let runs = match filter {
                 Some(f) => filter_column(col, f, pad_len),
                 None => FilterRuns::default(),
             };
@@ -207,43 +322,7 @@ pub fn condition(
         }
     }
     drop(cols);
-    let report_markers: Vec<MarkerCondition> = per_marker
-        .into_iter()
-        .zip(trial.markers.labels())
-        .map(
-            |((gaps, filled, runs, missing_frames), label)| MarkerCondition {
-                label: label.clone(),
-                gaps,
-                filled,
-                missing_frames,
-                filtered_runs: runs.filtered,
-                unfiltered_runs: runs.too_short,
-            },
-        )
-        .collect();
-    Ok(ConditionReport {
-        source: trial.source.clone(),
-        n_frames: trial.markers.n_frames(),
-        first_frame: trial.first_frame,
-        rate_hz: trial.point_rate_hz,
-        options: opts.clone(),
-        zero_samples,
-        filter: filter.map(|f| FilterSummary {
-            order: f.order(),
-            cutoff_hz: f.cutoff_hz(),
-            convention: f.convention(),
-            design_cutoff_hz: f.design_cutoff_hz(),
-            zero_lag_gain_at_cutoff: f.zero_lag_gain(f.cutoff_hz()),
-            pad_len: pad_len.unwrap_or(0),
-        }),
-        filled_samples: report_markers
-            .iter()
-            .flat_map(|m| &m.filled)
-            .map(|r| r.len())
-            .sum(),
-        missing_samples: report_markers.iter().map(|m| m.missing_frames).sum(),
-        markers: report_markers,
-    })
+    (per_marker, zero_samples)
 }
 
 fn status(g: Gap, fill: FillOutcome) -> GapStatus {
@@ -252,5 +331,96 @@ fn status(g: Gap, fill: FillOutcome) -> GapStatus {
         len: g.len,
         kind: g.kind,
         fill,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::condition::gaps::gaps;
+    use linkfit_data::trial::Markers;
+    use nalgebra::Vector3;
+
+    /// A trial with gaps of every kind, samples at (0, 0, 0), a marker never present.
+    fn gappy(n_frames: usize) -> Trial {
+        let labels = (0..5).map(|i| format!("M{i}")).collect();
+        let mut m = Markers::new(labels, n_frames);
+        let mut state = 7u64;
+        for f in 0..n_frames {
+            for k in 0..4 {
+                state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                let r = (state >> 33) % 100;
+                let p = match r {
+                    0..=7 => None,
+                    8..=9 => Some(Vector3::zeros()),
+                    _ => Some(Vector3::new(f as f64, k as f64, 1.0)),
+                };
+                // Marker 3 starts late and ends early.
+                let p = if k == 3 && (f < 5 || f + 5 >= n_frames) {
+                    None
+                } else {
+                    p
+                };
+                m.set(f, k, p);
+            }
+        }
+        Trial::from_markers(m, 100.0)
+    }
+
+    #[test]
+    fn gap_detection_alone_finds_what_the_column_scan_finds() {
+        for zeros_as_missing in [false, true] {
+            let mut t = gappy(1000);
+            let zeros = t
+                .markers
+                .raw_metres()
+                .iter()
+                .filter(|p| **p == [0.0; 3])
+                .count();
+            assert!(zeros > 0);
+            let opts = ConditionOptions {
+                zeros_as_missing,
+                ..ConditionOptions::default()
+            };
+            let r = condition(&mut t, &opts).unwrap();
+            assert_eq!(r.zero_samples, if zeros_as_missing { zeros } else { 0 });
+            // After conditioning, the trial's own gaps (independent scan per marker).
+            for (k, mc) in r.markers.iter().enumerate() {
+                let want: Vec<(usize, usize, GapKind)> = gaps(&t.markers, k)
+                    .iter()
+                    .map(|g| (g.start, g.len, g.kind))
+                    .collect();
+                let got: Vec<(usize, usize, GapKind)> =
+                    mc.gaps.iter().map(|g| (g.start, g.len, g.kind)).collect();
+                assert_eq!(got, want, "marker {k}");
+                assert_eq!(mc.missing_frames, 1000 - t.markers.valid_frames(k));
+                assert!(mc.gaps.iter().all(|g| g.fill == FillOutcome::NotRequested));
+            }
+            assert_eq!(r.markers[4].gaps.len(), 1);
+            assert_eq!(r.markers[4].gaps[0].kind, GapKind::Whole);
+            assert_eq!(r.markers[3].gaps[0].kind, GapKind::Start);
+            assert_eq!(r.markers[3].gaps.last().unwrap().kind, GapKind::End);
+            // The same as the filling path with nothing short enough to fill.
+            let mut u = gappy(1000);
+            let fill = ConditionOptions {
+                fill_gaps_max_frames: Some(0),
+                ..opts.clone()
+            };
+            let rf = condition(&mut u, &fill).unwrap();
+            assert_eq!(rf.zero_samples, r.zero_samples);
+            assert_eq!(u.markers, t.markers);
+            for (a, b) in r.markers.iter().zip(&rf.markers) {
+                let span = |m: &MarkerCondition| {
+                    m.gaps
+                        .iter()
+                        .map(|g| (g.start, g.len, g.kind))
+                        .collect::<Vec<_>>()
+                };
+                assert_eq!(span(a), span(b));
+                assert_eq!(a.missing_frames, b.missing_frames);
+            }
+        }
     }
 }

@@ -26,10 +26,10 @@ use std::path::Path;
 
 pub use header::{dec_f32, dec_f32_bytes, Header, HeaderEvent, Processor};
 pub use parameters::{Group, ParamData, Parameter, Parameters, ParseError};
-pub use reader::{read_bytes, read_bytes_with_parameters};
+pub use reader::{read_bytes, read_bytes_recording, read_bytes_with_parameters};
 pub use writer::{to_bytes, write, write_with_parameters};
 
-use super::{Error, ErrorKind};
+use super::{Error, ErrorKind, Recording};
 use linkfit_data::trial::Trial;
 
 /// Reads a C3D file (the whole file is read at once, then decoded).
@@ -39,6 +39,18 @@ pub fn read(path: &Path) -> Result<Trial, Error> {
 
 /// Reads a C3D file and its parameter section.
 pub fn read_with_parameters(path: &Path) -> Result<(Trial, Parameters), Error> {
+    read_recording(path).map(|r| (r.trial, r.c3d.unwrap_or_default()))
+}
+
+/// Reads a C3D file and returns, with the trial, the reader's warnings (see
+/// [`read_recording`]), as [`crate::trc::read_with_warnings`] does for TRC.
+pub fn read_with_warnings(path: &Path) -> Result<(Trial, Vec<String>), Error> {
+    read_recording(path).map(|r| (r.trial, r.warnings))
+}
+
+/// Reads a C3D file: the trial, its parameter section, and one warning per thing the reader had
+/// to resolve (a frame count that the data section contradicts, counts that disagree).
+pub fn read_recording(path: &Path) -> Result<Recording, Error> {
     let meta = std::fs::metadata(path).map_err(|e| Error::new(path, ErrorKind::Os(e)))?;
     if meta.is_dir() {
         return Err(Error::new(
@@ -47,5 +59,5 @@ pub fn read_with_parameters(path: &Path) -> Result<(Trial, Parameters), Error> {
         ));
     }
     let bytes = std::fs::read(path).map_err(|e| Error::new(path, ErrorKind::Os(e)))?;
-    read_bytes_with_parameters(&bytes, path)
+    read_bytes_recording(&bytes, path)
 }

@@ -3,16 +3,29 @@
 //! The parameters win over the header where the two disagree (POINT:USED, POINT:FRAMES,
 //! POINT:RATE, POINT:SCALE, ANALOG:USED, ANALOG:RATE), as ezc3d does; the header gives the
 //! first frame, the start of the data and, when the EVENT group is absent, the events.
-//! Every count is checked against the file's real size before anything is allocated; a data
-//! section shorter than claimed keeps the complete frames it holds (as ezc3d does), unless it
-//! holds none, which is an error. When the header's scale factor and POINT:SCALE disagree on
-//! integer data (every coordinate depends on which is right), that is an error too.
+//! Every count is checked against the file's real size before anything is allocated. When the
+//! header's scale factor and POINT:SCALE disagree on integer data (every coordinate depends on
+//! which is right), that is an error.
+//!
+//! **The number of frames.** POINT:FRAMES is a 16-bit integer in most files, so a trial of more
+//! than 65535 frames (ten minutes at 200 Hz is 120,000) states its count elsewhere: Vicon in
+//! TRIAL:ACTUAL_START_FIELD / ACTUAL_END_FIELD (each two 16-bit words, low first, forming a
+//! 32-bit frame number; count = end − start + 1), C3Dserver in POINT:LONG_FRAMES (a float, or
+//! an integer), other writers (linkfit's before) as a float POINT:FRAMES. All are read; the
+//! count comes from POINT:FRAMES unless it is absent, zero or 65535 (all its bits), and then
+//! from the long counts. It is checked against the data section: a section too short for it
+//! keeps the complete frames it holds, or the largest other count it holds (as ezc3d keeps the
+//! complete frames; none at all is an error). Every count that disagrees with the one read is a
+//! warning naming both numbers ([`read_bytes_recording`], [`crate::Recording`]), and so is a
+//! count of 65535 with no long count beside it when the data section holds more frames than
+//! that and its padding to a 512-byte block: never a silent cut. (More data than the count says
+//! is otherwise common and not reported: whole padding blocks, trailing records.)
 
 use std::path::Path;
 
 use super::header::{Header, Processor, BLOCK};
-use super::parameters::Parameters;
-use crate::{Error, ErrorKind};
+use super::parameters::{ParamData, Parameters};
+use crate::{Error, ErrorKind, Recording};
 use linkfit_data::trial::{
     Analog, AnalogChannel, Event, ForcePlatform, Format, LengthUnit, Markers, Trial,
 };
@@ -36,6 +49,12 @@ pub fn read_bytes(bytes: &[u8], name: &Path) -> Result<Trial, Error> {
 /// [`read_bytes`], also returning the parameter section as read (for a writer that preserves
 /// it: see [`super::write_with_parameters`]).
 pub fn read_bytes_with_parameters(bytes: &[u8], name: &Path) -> Result<(Trial, Parameters), Error> {
+    read_bytes_recording(bytes, name).map(|r| (r.trial, r.c3d.unwrap_or_default()))
+}
+
+/// [`read_bytes`], with the parameter section and the reader's warnings: a frame count that
+/// the data section contradicts, counts that disagree (see the module documentation).
+pub fn read_bytes_recording(bytes: &[u8], name: &Path) -> Result<Recording, Error> {
     let bad = |msg: String| Error::malformed(name, msg);
     if bytes.is_empty() {
         return Err(bad("the file is empty".into()));
@@ -88,7 +107,12 @@ pub fn read_bytes_with_parameters(bytes: &[u8], name: &Path) -> Result<(Trial, P
             e.offset, e.message
         ))
     })?;
-    decode(bytes, name, &header, params, processor)
+    let d = decode(bytes, name, &header, params, processor)?;
+    Ok(Recording {
+        trial: d.trial,
+        c3d: Some(d.parameters),
+        warnings: d.warnings,
+    })
 }
 
 fn decode(
@@ -97,7 +121,7 @@ fn decode(
     header: &Header,
     params: Parameters,
     processor: Processor,
-) -> Result<(Trial, Parameters), Error> {
+) -> Result<Decoded, Error> {
     let bad = |msg: String| Error::malformed(name, msg);
 
     let n_points = params
@@ -173,16 +197,6 @@ fn decode(
         frame_bytes,
     };
 
-    // Frames: POINT:FRAMES when non-zero (the parameters win), else the header's range.
-    let header_frames = if header.last_frame >= header.first_frame {
-        (header.last_frame - header.first_frame) as usize + 1
-    } else {
-        0
-    };
-    let claimed = match params.get_count("POINT", "FRAMES") {
-        Some(n) if n > 0 => n,
-        _ => header_frames,
-    };
     let data_block = if header.data_start_block > 0 {
         header.data_start_block as usize
     } else {
@@ -194,26 +208,11 @@ fn decode(
         )));
     }
     let data_start = (data_block - 1) * BLOCK;
-    let n_frames = match bytes
-        .len()
-        .saturating_sub(data_start)
-        .checked_div(frame_bytes)
-    {
-        // Nothing is stored per frame: the claim cannot take memory, so it is kept.
-        None => claimed,
-        Some(available) if available < claimed => {
-            // ezc3d keeps the complete frames of a short data section; with none at all the
-            // counts are wrong (or the file is cut), and that is an error.
-            if available == 0 {
-                return Err(bad(format!(
-                    "the data section holds no complete frame of {frame_bytes} bytes where the \
-                     file claims {claimed} (truncated file or wrong counts)"
-                )));
-            }
-            available
-        }
-        Some(_) => claimed,
-    };
+    let data_bytes = bytes.len().saturating_sub(data_start);
+    let FrameCount {
+        frames: n_frames,
+        warnings,
+    } = frame_count(&params, header, data_bytes, frame_bytes).map_err(bad)?;
 
     let units = point_units(&params).map_err(|u| {
         Error::new(
@@ -230,12 +229,8 @@ fn decode(
     );
     let data = &bytes[data_start.min(bytes.len())..];
     let xyz = decode_points(data, &layout, n_frames, scale, to_m);
-    // Integer samples are always finite (missing ones are the all-NaN sentinel): no check pass.
-    let markers = if layout.float {
-        Markers::from_raw_metres(labels, n_frames, xyz)
-    } else {
-        Markers::from_raw_metres_finite(labels, n_frames, xyz)
-    };
+    // Every decoded sample is finite or the all-NaN missing sentinel: no checking pass.
+    let markers = Markers::from_raw_metres_finite(labels, n_frames, xyz);
 
     let analog = if n_analog > 0 {
         Some(decode_analog(data, &layout, n_frames, &params, point_rate))
@@ -269,7 +264,238 @@ fn decode(
         force_platforms,
         events,
     };
-    Ok((trial, params))
+    Ok(Decoded {
+        trial,
+        parameters: params,
+        warnings,
+    })
+}
+
+/// A decoded file: the trial, its parameter section, and what the reader had to resolve.
+pub(crate) struct Decoded {
+    pub(crate) trial: Trial,
+    pub(crate) parameters: Parameters,
+    pub(crate) warnings: Vec<String>,
+}
+
+/// One statement in the file of how many frames it holds.
+#[derive(Debug, Clone, PartialEq)]
+struct Claim {
+    /// Where the count is, for messages (`POINT:FRAMES`).
+    source: &'static str,
+    /// What it says, beyond the count, for messages (`frames 1 to 200000`); may be empty.
+    detail: String,
+    frames: usize,
+    /// A 16-bit count at its largest value (65535): a long trial's count written where it does
+    /// not fit, a lower bound rather than a disagreement.
+    saturated: bool,
+}
+
+impl Claim {
+    /// `POINT:FRAMES`, `TRIAL:ACTUAL_START_FIELD/ACTUAL_END_FIELD (frames 1 to 200000)`.
+    fn describe(&self) -> String {
+        if self.detail.is_empty() {
+            self.source.to_string()
+        } else {
+            format!("{} ({})", self.source, self.detail)
+        }
+    }
+}
+
+/// The number of frames to read and what was said on the way.
+#[derive(Debug, Clone, PartialEq)]
+struct FrameCount {
+    frames: usize,
+    warnings: Vec<String>,
+}
+
+/// The source of the header's frame range.
+const HEADER: &str = "the header";
+
+/// The largest value of a 16-bit count.
+const U16_MAX: usize = 65535;
+
+/// A 32-bit number stored as two 16-bit words, low first (TRIAL:ACTUAL_START_FIELD,
+/// ACTUAL_END_FIELD as Vicon writes them); a single word is the number itself.
+fn two_words(params: &Parameters, group: &str, name: &str) -> Option<u64> {
+    let v = params.get_ints(group, name)?;
+    match v[..] {
+        [lo, hi, ..] => Some(u64::from(lo as u16) | (u64::from(hi as u16) << 16)),
+        [lo] => Some(u64::from(lo as u16)),
+        [] => None,
+    }
+}
+
+/// Every count of frames the file states, the one to read first:
+/// - POINT:FRAMES, an integer (16 bits, read unsigned) or a float (linkfit's writer and others
+///   store a long count so);
+/// - TRIAL:ACTUAL_END_FIELD − ACTUAL_START_FIELD + 1, each two 16-bit words forming a 32-bit
+///   number (Vicon);
+/// - POINT:LONG_FRAMES, a float or an integer (C3Dserver; two 16-bit words are read as one
+///   32-bit number, as the TRIAL fields);
+/// - the header's first and last frame (16 bits each), when POINT:FRAMES is absent or zero.
+///
+/// POINT:FRAMES comes first unless it is absent, zero, or an integer at 65535 (all its 16
+/// bits allow), in which case the long counts come first (TRIAL before LONG_FRAMES).
+fn frame_claims(params: &Parameters, header: &Header) -> Vec<Claim> {
+    let point = params.get("POINT", "FRAMES").and_then(|p| {
+        let float = matches!(p.data, ParamData::Float(_));
+        p.count_value().map(|n| Claim {
+            source: "POINT:FRAMES",
+            detail: if float {
+                "a float".to_string()
+            } else {
+                String::new()
+            },
+            frames: n,
+            saturated: !float && n == U16_MAX,
+        })
+    });
+    let mut long = Vec::new();
+    if let (Some(start), Some(end)) = (
+        two_words(params, "TRIAL", "ACTUAL_START_FIELD"),
+        two_words(params, "TRIAL", "ACTUAL_END_FIELD"),
+    ) {
+        if end >= start {
+            long.push(Claim {
+                source: "TRIAL:ACTUAL_START_FIELD/ACTUAL_END_FIELD",
+                detail: format!("frames {start} to {end}"),
+                frames: (end - start + 1) as usize,
+                saturated: false,
+            });
+        }
+    }
+    let long_frames = params
+        .get("POINT", "LONG_FRAMES")
+        .and_then(|p| match &p.data {
+            ParamData::Int(v) if v.len() >= 2 => two_words(params, "POINT", "LONG_FRAMES"),
+            _ => p.count_value().map(|n| n as u64),
+        });
+    if let Some(n) = long_frames.filter(|&n| n > 0) {
+        long.push(Claim {
+            source: "POINT:LONG_FRAMES",
+            detail: String::new(),
+            frames: n as usize,
+            saturated: false,
+        });
+    }
+    let mut out = Vec::new();
+    match point {
+        Some(p) if p.frames > 0 && !p.saturated => {
+            out.push(p);
+            out.extend(long);
+        }
+        Some(p) if p.saturated => {
+            out.extend(long);
+            out.push(p);
+        }
+        _ => {
+            out.extend(long);
+            let (first, last) = (header.first_frame as usize, header.last_frame as usize);
+            out.push(Claim {
+                source: HEADER,
+                detail: format!("frames {first} to {last}"),
+                frames: if last >= first { last - first + 1 } else { 0 },
+                saturated: last == U16_MAX,
+            });
+        }
+    }
+    out
+}
+
+/// How many frames to read, from the file's claims ([`frame_claims`]) checked against the size
+/// of the data section (`data_bytes` bytes of `frame_bytes`-byte frames):
+/// - the first claim, when the data section holds that many complete frames;
+/// - else the largest other claim it holds, or else every complete frame it holds (a short
+///   data section keeps its complete frames, as ezc3d does), with a warning naming both
+///   numbers; none at all is an error;
+/// - a claim that disagrees with the count read is a warning naming both (a 16-bit count at
+///   65535 below a longer count is not a disagreement: it is how long trials are written), and
+///   so is a count of 65535 read for want of another while the data section holds more
+///   complete frames than that and its padding to a 512-byte block.
+fn frame_count(
+    params: &Parameters,
+    header: &Header,
+    data_bytes: usize,
+    frame_bytes: usize,
+) -> Result<FrameCount, String> {
+    let claims = frame_claims(params, header);
+    let Some(first) = claims.first() else {
+        return Ok(FrameCount {
+            frames: 0,
+            warnings: Vec::new(),
+        });
+    };
+    let mut warnings = Vec::new();
+    // Nothing is stored per frame: no claim can take memory, so the first is kept.
+    let Some(available) = data_bytes.checked_div(frame_bytes) else {
+        return Ok(FrameCount {
+            frames: first.frames,
+            warnings,
+        });
+    };
+    let (frames, chosen) = if first.frames <= available {
+        (first.frames, Some(first))
+    } else {
+        let other = claims[1..]
+            .iter()
+            .filter(|c| c.frames > 0 && c.frames <= available && !c.saturated)
+            .max_by_key(|c| c.frames);
+        if available == 0 {
+            return Err(format!(
+                "{} says {} frames, but the data section holds no complete frame of \
+                 {frame_bytes} bytes (truncated file or wrong counts)",
+                first.describe(),
+                first.frames
+            ));
+        }
+        let frames = other.map_or(available, |c| c.frames);
+        warnings.push(format!(
+            "{} says {} frames, but the data section holds only {available} complete frames \
+             of {frame_bytes} bytes: reading {frames}{}",
+            first.describe(),
+            first.frames,
+            match other {
+                Some(c) => format!(", as {} says", c.describe()),
+                None => " (the file is cut short, or the count is wrong)".into(),
+            }
+        ));
+        (frames, other)
+    };
+    for c in &claims {
+        let is_chosen = chosen.is_some_and(|k| std::ptr::eq(k, c));
+        // A 16-bit count at 65535 below the count read is how long trials are written.
+        let lower_bound = c.saturated && frames >= c.frames;
+        // The first claim beyond the data section was named above.
+        let named = std::ptr::eq(c, first) && first.frames > available;
+        if is_chosen || lower_bound || named || c.frames == frames || c.source == HEADER {
+            continue;
+        }
+        let read = match chosen {
+            Some(k) => format!("{} says {frames}", k.describe()),
+            None => format!("the data section holds {frames}"),
+        };
+        warnings.push(format!(
+            "{} says {} frames, {read}: reading {frames}",
+            c.describe(),
+            c.frames
+        ));
+    }
+    // A count at 65535 with more frames after them: a long trial whose writer stored its count
+    // nowhere else. (Data after the frames is otherwise common: whole padding blocks,
+    // trailing records.)
+    let padding = (BLOCK - 1) / frame_bytes.max(1);
+    if let Some(c) = chosen.filter(|c| c.saturated) {
+        if available > frames.saturating_add(padding) {
+            warnings.push(format!(
+                "{} is 65535, the largest 16-bit count, and no other parameter states the \
+                 number of frames, but the data section holds {available} complete frames of \
+                 {frame_bytes} bytes: reading {frames} (the trial may be longer)",
+                c.source
+            ));
+        }
+    }
+    Ok(FrameCount { frames, warnings })
 }
 
 /// POINT:UNITS as a length unit: missing or empty means millimetres; 4-character truncations
@@ -324,23 +550,26 @@ fn decode_points(data: &[u8], l: &Layout, n_frames: usize, scale: f64, to_m: f64
     }
     let pt_bytes = if l.float { 16 } else { 8 };
     let k = scale.abs() * to_m;
+    // A float sample is present when its residual's sign bit is clear and its three
+    // coordinates are finite (a NaN or infinite coordinate is no position).
+    let finite = |p: [f64; 3], valid: bool| (p, valid && p.iter().all(|v| v.is_finite()));
     match (l.float, l.processor) {
         (true, Processor::Intel) => fill(data, l, n_frames, 16, |c| {
             let v = |o: usize| f32::from_le_bytes([c[o], c[o + 1], c[o + 2], c[o + 3]]) as f64;
-            ([v(0) * to_m, v(4) * to_m, v(8) * to_m], c[15] & 0x80 == 0)
+            finite([v(0) * to_m, v(4) * to_m, v(8) * to_m], c[15] & 0x80 == 0)
         }),
         (true, p) => fill(data, l, n_frames, 16, |c| {
             let v = |o: usize| p.f32([c[o], c[o + 1], c[o + 2], c[o + 3]]) as f64;
             let valid = !p.f32_sign([c[12], c[13], c[14], c[15]]);
-            ([v(0) * to_m, v(4) * to_m, v(8) * to_m], valid)
+            finite([v(0) * to_m, v(4) * to_m, v(8) * to_m], valid)
         }),
         (false, Processor::Mips) => fill(data, l, n_frames, pt_bytes, |c| {
             let v = |o: usize| i16::from_be_bytes([c[o], c[o + 1]]) as f64;
-            ([v(0) * k, v(2) * k, v(4) * k], c[6] & 0x80 == 0)
+            finite([v(0) * k, v(2) * k, v(4) * k], c[6] & 0x80 == 0)
         }),
         (false, _) => fill(data, l, n_frames, pt_bytes, |c| {
             let v = |o: usize| i16::from_le_bytes([c[o], c[o + 1]]) as f64;
-            ([v(0) * k, v(2) * k, v(4) * k], c[7] & 0x80 == 0)
+            finite([v(0) * k, v(2) * k, v(4) * k], c[7] & 0x80 == 0)
         }),
     }
 }
@@ -364,18 +593,25 @@ where
             *d = if valid { p } else { MISSING };
         }
     };
-    // `data` holds `n_frames` complete frames (checked by the caller); should it not, the frames
-    // beyond it stay missing samples rather than a panic in `Markers`.
-    let mut out = vec![MISSING; np * n_frames];
-    let frames = data.chunks_exact(l.frame_bytes).take(n_frames);
+    // Zeroed memory comes from the allocator untouched (no pass of its own); every sample of
+    // the frames `data` holds is then written once, by the decoding. `data` holds `n_frames`
+    // complete frames (checked by the caller); should it not, the frames beyond it are set
+    // missing rather than left at zero or panicking in `Markers`.
+    let mut out = vec![[0.0f64; 3]; np * n_frames];
+    let held = (data.len() / l.frame_bytes.max(1)).min(n_frames);
+    let frames = data.chunks_exact(l.frame_bytes).take(held);
     if np * pt_bytes * n_frames < PARALLEL_DECODE_BYTES {
         for (dst, frame) in out.chunks_mut(np).zip(frames) {
             decode_frame(dst, frame);
         }
     } else {
-        out.par_chunks_mut(np)
+        out[..held * np]
+            .par_chunks_mut(np)
             .zip(data.par_chunks_exact(l.frame_bytes))
             .for_each(|(dst, frame)| decode_frame(dst, frame));
+    }
+    for d in &mut out[held * np..] {
+        *d = MISSING;
     }
     out
 }

@@ -3,7 +3,7 @@
 //!
 //! The parameters the trial was read with, when given ([`write_with_parameters`]), are kept; those that
 //! describe the data are rewritten so that the file is self-consistent: POINT (USED, FRAMES,
-//! LABELS, LABELS2..., DESCRIPTIONS..., SCALE, RATE, UNITS, DATA_START), ANALOG (USED,
+//! LONG_FRAMES, LABELS, LABELS2..., DESCRIPTIONS..., SCALE, RATE, UNITS, DATA_START), ANALOG (USED,
 //! LABELS..., DESCRIPTIONS..., UNITS..., SCALE... = 1, OFFSET... = 0, GEN_SCALE = 1, RATE,
 //! FORMAT), EVENT (USED, TIMES, LABELS, CONTEXTS), FORCE_PLATFORM (USED, TYPE, CORNERS, ORIGIN,
 //! CHANNEL, CAL_MATRIX) and TRIAL:ACTUAL_START_FIELD / ACTUAL_END_FIELD. Lists longer than 255
@@ -11,6 +11,12 @@
 //! memory gets a minimal parameter section (POINT, ANALOG, FORCE_PLATFORM, and EVENT when it
 //! has events). Points are written in the trial's `units`; analog values as floats in
 //! physical units.
+//!
+//! A trial longer than 65535 frames is written as Vicon and C3Dserver write one: POINT:FRAMES
+//! = 65535, the count in POINT:LONG_FRAMES (a float) and the frame range in
+//! TRIAL:ACTUAL_START_FIELD / ACTUAL_END_FIELD, which py-c3d and linkfit read whole; a reader
+//! that knows neither convention (ezc3d 1.7.2) reads the first 65535 frames. (A float
+//! POINT:FRAMES, which linkfit reads too, makes ezc3d refuse the file.)
 
 use std::io::Write;
 use std::path::Path;
@@ -189,6 +195,25 @@ fn count_param(name: &str, n: usize) -> Parameter {
     }
 }
 
+/// POINT:FRAMES, and POINT:LONG_FRAMES when the trial is long or the parameters had it: a
+/// trial of more than 65535 frames gets POINT:FRAMES = 65535 (an integer at all its 16 bits,
+/// as Vicon writes it; a float there makes ezc3d refuse the file) and its true count in
+/// POINT:LONG_FRAMES (a float, as C3Dserver writes it) and in TRIAL:ACTUAL_START_FIELD /
+/// ACTUAL_END_FIELD ([`set_trial_range`]), so that every reader that knows either convention
+/// sees the whole trial.
+fn set_frame_count(g: &mut super::parameters::Group, n: usize) {
+    g.set(count_param("FRAMES", n.min(65535)));
+    let had_long = g
+        .get("LONG_FRAMES")
+        .map(|p| matches!(p.data, ParamData::Int(_)));
+    match had_long {
+        Some(true) if n <= 32767 => g.set(Parameter::int("LONG_FRAMES", n as i16)),
+        Some(_) => g.set(Parameter::float("LONG_FRAMES", n as f32)),
+        None if n > 65535 => g.set(Parameter::float("LONG_FRAMES", n as f32)),
+        None => {}
+    }
+}
+
 /// Removes `BASE`, `BASE2`, `BASE3`... and writes `values` split 255 to a parameter.
 fn set_split<T: Clone>(
     ps: &mut Parameters,
@@ -258,7 +283,7 @@ fn set_point(ps: &mut Parameters, trial: &Trial, scale: f32) {
     set_split(ps, "POINT", "DESCRIPTIONS", &descriptions, strings_param);
     let g = ps.group_mut("POINT");
     g.set(count_param("USED", n));
-    g.set(count_param("FRAMES", trial.n_frames()));
+    set_frame_count(g, trial.n_frames());
     g.set(Parameter::float("SCALE", scale));
     g.set(Parameter::float("RATE", trial.point_rate_hz as f32));
     g.set(Parameter::string("UNITS", trial.units.as_str()));
@@ -286,10 +311,12 @@ fn set_analog(ps: &mut Parameters, trial: &Trial, n: usize, spf: usize) {
     let g = ps.group_mut("ANALOG");
     g.set(count_param("USED", n));
     g.set(Parameter::float("GEN_SCALE", 1.0));
+    // No channels: rate 0, as the header's 0 samples per frame says (py-c3d refuses a file
+    // whose ANALOG:RATE / POINT:RATE differs from the header's samples per frame).
     let rate = if n > 0 {
         trial.point_rate_hz * spf as f64
     } else {
-        trial.point_rate_hz
+        0.0
     };
     g.set(Parameter::float("RATE", rate as f32));
     g.set(Parameter::string("FORMAT", "SIGNED"));
@@ -385,13 +412,13 @@ fn set_force_platforms(ps: &mut Parameters, trial: &Trial, from_m: f64) {
 }
 
 /// TRIAL:ACTUAL_START_FIELD / ACTUAL_END_FIELD (two 16-bit halves, low first) are updated
-/// when present, and added when the frame numbers do not fit the header's 16 bits.
+/// when present, and added when the frame numbers or the frame count do not fit 16 bits.
 fn set_trial_range(ps: &mut Parameters, trial: &Trial) {
     let first = trial.first_frame as u64;
     let last = first + trial.n_frames().max(1) as u64 - 1;
     let present = ps.get("TRIAL", "ACTUAL_START_FIELD").is_some()
         || ps.get("TRIAL", "ACTUAL_END_FIELD").is_some();
-    if !present && last <= 65535 {
+    if !present && last <= 65535 && trial.n_frames() <= 65535 {
         return;
     }
     let halves = |v: u64| {

@@ -47,6 +47,7 @@ use nalgebra::{Matrix3, Vector3};
 use super::angles::unwrap_deg;
 use linkfit_core::estimate::{EulerAngles, Fit, Sequence};
 use linkfit_data::trial::LengthUnit;
+use linkfit_io::number::push_fixed;
 use linkfit_io::{Error, ErrorKind};
 
 /// The lab's vertical axis: the axis index (0 = x, 1 = y, 2 = z) and its sign (+1 or -1).
@@ -84,7 +85,7 @@ impl Default for BvhOptions {
 }
 
 /// Decimals of every number in the file.
-const DECIMALS: usize = 8;
+const DECIMALS: u32 = 8;
 
 /// The rotation `C` taking lab coordinates to BVH world coordinates (Y up): its rows are the
 /// BVH X, Y, Z axes in lab coordinates, with `Y = up`, `X` the first lab axis other than the
@@ -243,12 +244,20 @@ fn bvh_name(s: &str) -> String {
     }
 }
 
-fn push_vec(out: &mut String, v: &Vector3<f64>, scale: f64) {
-    use std::fmt::Write as _;
+/// Appends ` x y z` of `v * scale` with [`DECIMALS`] decimals (non-finite values as 0).
+fn push_vec(out: &mut Vec<u8>, v: &Vector3<f64>, scale: f64) {
     for c in v.iter() {
         let x = c * scale;
-        let _ = write!(out, " {:.DECIMALS$}", if x.is_finite() { x } else { 0.0 });
+        out.push(b' ');
+        push_fixed(out, if x.is_finite() { x } else { 0.0 }, DECIMALS);
     }
+}
+
+/// [`push_vec`] into text.
+fn push_vec_text(out: &mut String, v: &Vector3<f64>, scale: f64) {
+    let mut b = Vec::with_capacity(64);
+    push_vec(&mut b, v, scale);
+    out.push_str(&String::from_utf8_lossy(&b));
 }
 
 fn hierarchy(fit: &Fit, nodes: &[Node], scale: f64) -> String {
@@ -261,7 +270,7 @@ fn hierarchy(fit: &Fit, nodes: &[Node], scale: f64) -> String {
         } else {
             out.push_str(&format!("{pad}JOINT {name}\n{pad}{{\n{pad}  OFFSET"));
         }
-        push_vec(out, &n.offset, scale);
+        push_vec_text(out, &n.offset, scale);
         out.push('\n');
         if depth == 0 {
             out.push_str(&format!(
@@ -277,7 +286,7 @@ fn hierarchy(fit: &Fit, nodes: &[Node], scale: f64) -> String {
         }
         if let Some(e) = &n.end_site {
             out.push_str(&format!("{pad}  End Site\n{pad}  {{\n{pad}    OFFSET"));
-            push_vec(out, e, scale);
+            push_vec_text(out, e, scale);
             out.push_str(&format!("\n{pad}  }}\n"));
         }
         out.push_str(&format!("{pad}}}\n"));
@@ -308,7 +317,8 @@ pub fn write_to(w: &mut impl Write, fit: &Fit, opts: &BvhOptions) -> std::io::Re
         .iter()
         .map(|n| first(n).unwrap_or(([0.0; 3], Vector3::zeros())))
         .collect();
-    let mut line = String::with_capacity(32 * 3 * (nodes.len() + 1));
+    let mut buf = Vec::with_capacity(1 << 17);
+    let mut line = Vec::with_capacity(32 * 3 * (nodes.len() + 1));
     for t in 0..fit.n_frames {
         line.clear();
         for (i, n) in nodes.iter().enumerate() {
@@ -323,10 +333,14 @@ pub fn write_to(w: &mut impl Write, fit: &Fit, opts: &BvhOptions) -> std::io::Re
             }
             push_vec(&mut line, &Vector3::new(a[0], a[1], a[2]), 1.0);
         }
-        line.push('\n');
-        w.write_all(&line.as_bytes()[1..])?;
+        line.push(b'\n');
+        buf.extend_from_slice(line.get(1..).unwrap_or_default());
+        if buf.len() > 1 << 16 {
+            w.write_all(&buf)?;
+            buf.clear();
+        }
     }
-    Ok(())
+    w.write_all(&buf)
 }
 
 /// The channel values of node `n` in frame `t`: rotation angles (Z, X, Y in degrees) and, for

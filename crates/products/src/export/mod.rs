@@ -61,9 +61,9 @@ impl ExportFormat {
     /// The file name in the output folder.
     pub fn file_name(self) -> &'static str {
         match self {
-            ExportFormat::Mot => "angles.mot",
-            ExportFormat::C3d => "fit.c3d",
-            ExportFormat::Bvh => "fit.bvh",
+            ExportFormat::Mot => crate::output::names::MOT,
+            ExportFormat::C3d => crate::output::names::C3D,
+            ExportFormat::Bvh => crate::output::names::BVH,
         }
     }
 

@@ -27,13 +27,14 @@ use std::path::Path;
 
 use super::angles::{AngleSource, AngleTrack};
 use linkfit_core::estimate::{Fit, Kinematics};
+use linkfit_io::number::push_fixed;
 use linkfit_io::Error;
 
 /// The first line of the file: OpenSim's IK output uses the same name.
 pub const STORAGE_NAME: &str = "Coordinates";
 
 /// Decimals of angles (degrees) and of times (seconds): 1e-9° and 1e-9 s.
-const DECIMALS: usize = 9;
+const DECIMALS: u32 = 9;
 
 /// The column labels after `time`, three per joint (see the module documentation).
 pub fn column_labels(fit: &Fit, kinematics: Option<&Kinematics>) -> Vec<String> {
@@ -78,23 +79,25 @@ pub fn write_to(
         head.push_str(l);
     }
     writeln!(w, "{head}")?;
-    let mut line = String::with_capacity(16 * (labels.len() + 1));
+    let mut buf = Vec::with_capacity(1 << 17);
     for t in 0..fit.n_frames {
-        line.clear();
-        push_num(&mut line, fit.time_s(t));
+        push_num(&mut buf, fit.time_s(t));
         for tr in &tracks {
             match tr.deg.get(t).copied().flatten() {
                 Some(a) => a.iter().for_each(|&v| {
-                    line.push('\t');
-                    push_num(&mut line, v);
+                    buf.push(b'\t');
+                    push_num(&mut buf, v);
                 }),
-                None => line.push_str("\tNaN\tNaN\tNaN"),
+                None => buf.extend_from_slice(b"\tNaN\tNaN\tNaN"),
             }
         }
-        line.push('\n');
-        w.write_all(line.as_bytes())?;
+        buf.push(b'\n');
+        if buf.len() > 1 << 16 {
+            w.write_all(&buf)?;
+            buf.clear();
+        }
     }
-    Ok(())
+    w.write_all(&buf)
 }
 
 /// Writes the joint angles of `fit` (and of its Step 3 `kinematics`, when given) to `path`
@@ -103,12 +106,12 @@ pub fn write(path: &Path, fit: &Fit, kinematics: Option<&Kinematics>) -> Result<
     linkfit_io::atomic::write_atomic(path, |w| write_to(w, fit, kinematics))
 }
 
-fn push_num(s: &mut String, v: f64) {
-    use std::fmt::Write as _;
+/// `v` with [`DECIMALS`] decimals ([`linkfit_io::number::push_fixed`]), `NaN` when not finite.
+fn push_num(buf: &mut Vec<u8>, v: f64) {
     if v.is_finite() {
-        let _ = write!(s, "{v:.DECIMALS$}");
+        push_fixed(buf, v, DECIMALS);
     } else {
-        s.push_str("NaN");
+        buf.extend_from_slice(b"NaN");
     }
 }
 
@@ -126,9 +129,9 @@ mod tests {
     #[test]
     fn header_text_cannot_break_the_header() {
         assert_eq!(one_line("a=b\nendheader"), "a b endheader");
-        let mut s = String::new();
+        let mut s = Vec::new();
         push_num(&mut s, f64::NAN);
         push_num(&mut s, -0.5);
-        assert_eq!(s, "NaN-0.500000000");
+        assert_eq!(s, b"NaN-0.500000000");
     }
 }

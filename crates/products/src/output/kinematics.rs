@@ -6,8 +6,8 @@ use std::io::Write;
 
 use serde_json::{json, Map, Value};
 
-use super::number::{push_fixed, push_u64};
 use linkfit_core::estimate::{EulerAngles, Fit, FrameKind, Kinematics, Sequence};
+use linkfit_io::number::{push_fixed, push_u64};
 
 /// Decimals of angles in degrees.
 const DEG_DECIMALS: u32 = 6;

@@ -1,16 +1,22 @@
 //! The output folder of a fit: `summary.json`, `poses.csv`, `angles.csv`,
 //! `joint_centres.trc`, `vmarkers.trc`, and the human summary printed by `linkfit fit`.
 //!
-//! Every file is written atomically ([`linkfit_io::atomic::write_atomic`]); the TRC files go
-//! through [`linkfit_io::write_trial`] (millimetres, readable by OpenSim). Positions in the CSV
-//! files are metres in the global (lab) frame, angles degrees.
+//! Every file is written atomically ([`linkfit_io::atomic::write_atomic`]: a temporary file
+//! beside it, renamed into place); the TRC files are written by [`linkfit_io::trc`]
+//! (millimetres, readable by OpenSim). Positions in the CSV files are metres in the global
+//! (lab) frame, angles degrees. Numbers are written by [`linkfit_io::number`], the one
+//! formatter of every table linkfit writes.
+//!
+//! The files are independent, so [`write_output`] writes them at the same time on rayon's
+//! thread pool (every core, or the pool the caller installs; one thread writes them in turn).
+//! Nothing is collected per frame beyond the fit itself: each table is formatted from the
+//! fit's poses as it is written.
 //!
 //! When the trial was conditioned ([`linkfit_core::condition::condition`]: gap filling, low-pass),
 //! [`write_fit_conditioned`] also records what was done in `summary.json` (see [`conditioning`]).
 
 pub mod conditioning;
 mod kinematics;
-mod number;
 mod summary;
 mod tables;
 mod text;
@@ -18,15 +24,54 @@ mod text;
 use std::path::{Path, PathBuf};
 
 use linkfit_core::condition::ConditionReport;
-use linkfit_core::estimate::{Fit, Kinematics};
+use linkfit_core::estimate::{Fit, Kinematics, SegmentFrames};
 use linkfit_data::model::Model;
+use linkfit_data::FitRequest;
 use linkfit_io::{Error, ErrorKind};
 
 pub use conditioning::{add_conditioning, conditioning_json, conditioning_text};
 pub use kinematics::{fit_with_kinematic_poses, kinematics_angles_csv, step3_json};
 pub use summary::{read_input, record_input, summary_json};
-pub use tables::{angles_csv, joint_centre_trial, poses_csv, vmarker_trial};
+pub use tables::{
+    angles_csv, joint_centre_trial, poses_csv, vmarker_trial, write_joint_centres_trc,
+    write_vmarkers_trc,
+};
 pub use text::summary_text;
+
+/// The names of the files linkfit writes into an output folder: the one list that the writers
+/// and `--force` (which removes exactly these) share.
+pub mod names {
+    /// The fit's diagnostics and geometry ([`super::summary_json`]).
+    pub const SUMMARY: &str = "summary.json";
+    /// Link poses ([`super::poses_csv`]).
+    pub const POSES: &str = "poses.csv";
+    /// Angles ([`super::angles_csv`], [`super::kinematics_angles_csv`]).
+    pub const ANGLES: &str = "angles.csv";
+    /// Joint-centre trajectories ([`super::write_joint_centres_trc`]).
+    pub const JOINT_CENTRES: &str = "joint_centres.trc";
+    /// V-marker trajectories ([`super::write_vmarkers_trc`]).
+    pub const VMARKERS: &str = "vmarkers.trc";
+    /// The HTML report ([`crate::report`]).
+    pub const REPORT: &str = "report.html";
+    /// The OpenSim export ([`crate::export::mot`]).
+    pub const MOT: &str = "angles.mot";
+    /// The C3D export ([`crate::export::c3d`]).
+    pub const C3D: &str = "fit.c3d";
+    /// The BVH export ([`crate::export::bvh`]).
+    pub const BVH: &str = "fit.bvh";
+    /// Every file above: those of the fit, the report and the exports.
+    pub const ALL: [&str; 9] = [
+        SUMMARY,
+        POSES,
+        ANGLES,
+        JOINT_CENTRES,
+        VMARKERS,
+        REPORT,
+        MOT,
+        C3D,
+        BVH,
+    ];
+}
 
 /// What a fit's output folder holds beyond the fit itself.
 #[derive(Clone, Copy, Default)]
@@ -38,6 +83,12 @@ pub struct Extras<'a> {
     /// Conditioning: `summary.json` gets the `conditioning` object and each segment's
     /// `filled_frames` ([`add_conditioning`]).
     pub conditioning: Option<(&'a Model, &'a ConditionReport)>,
+    /// The request that made the fit, recorded under `input` in `summary.json` (as
+    /// [`record_input`] does), so that `linkfit report` and `linkfit export` can redo it.
+    pub input: Option<&'a FitRequest>,
+    /// What the reader said about the trial file (see [`linkfit_io::Recording::warnings`]):
+    /// listed first under `warnings` in `summary.json`.
+    pub read_warnings: &'a [String],
 }
 
 /// Writes the output folder of `fit` into `dir` (created if needed) and returns the paths
@@ -58,7 +109,7 @@ pub fn write_fit_kinematics(
         fit,
         Extras {
             kinematics: Some(kin),
-            conditioning: None,
+            ..Extras::default()
         },
     )
 }
@@ -74,51 +125,86 @@ pub fn write_fit_conditioned(
         dir,
         fit,
         Extras {
-            kinematics: None,
             conditioning: Some((model, report)),
+            ..Extras::default()
         },
     )
 }
 
-/// As [`write_fit`], with whatever `extras` holds.
+/// As [`write_fit`], with whatever `extras` holds. The files are written in parallel; on an
+/// error, the first failing file in the order above is reported (the others are still
+/// complete or absent, never half written).
 pub fn write_output(dir: &Path, fit: &Fit, extras: Extras<'_>) -> Result<Vec<PathBuf>, Error> {
     std::fs::create_dir_all(dir).map_err(|e| Error::new(dir, ErrorKind::Os(e)))?;
     let kin = extras.kinematics;
-    let mut written = Vec::new();
-    let p = dir.join("summary.json");
-    let mut summary = summary_json(fit);
-    if let (Some(k), Some(obj)) = (kin, summary.as_object_mut()) {
-        obj.insert("step3".into(), step3_json(k));
-    }
-    if let Some((model, report)) = extras.conditioning {
-        add_conditioning(&mut summary, fit, model, report);
-    }
-    let json = serde_json::to_vec_pretty(&summary)
-        .map_err(|e| Error::new(&p, ErrorKind::Unwritable(e.to_string())))?;
-    linkfit_io::atomic::write_bytes_atomic(&p, &json)?;
-    written.push(p);
-    let p = dir.join("poses.csv");
-    match kin {
-        Some(k) => {
-            let view = fit_with_kinematic_poses(fit, k);
-            linkfit_io::atomic::write_atomic(&p, |w| poses_csv(&view, w))?
+    let summary = dir.join(names::SUMMARY);
+    let poses = dir.join(names::POSES);
+    let angles = dir.join(names::ANGLES);
+    let centres = dir.join(names::JOINT_CENTRES);
+    let vmarkers = (!fit.vmarkers.is_empty()).then(|| dir.join(names::VMARKERS));
+    let write_summary = || -> Result<(), Error> {
+        let mut json = summary_json(fit);
+        if let (Some(k), Some(obj)) = (kin, json.as_object_mut()) {
+            obj.insert("step3".into(), step3_json(k));
         }
-        None => linkfit_io::atomic::write_atomic(&p, |w| poses_csv(fit, w))?,
-    }
-    written.push(p);
-    let p = dir.join("angles.csv");
-    match kin {
-        Some(k) => linkfit_io::atomic::write_atomic(&p, |w| kinematics_angles_csv(fit, k, w))?,
-        None => linkfit_io::atomic::write_atomic(&p, |w| angles_csv(fit, w))?,
-    }
-    written.push(p);
-    let p = dir.join("joint_centres.trc");
-    linkfit_io::write_trial(&p, &joint_centre_trial(fit))?;
-    written.push(p);
-    if !fit.vmarkers.is_empty() {
-        let p = dir.join("vmarkers.trc");
-        linkfit_io::write_trial(&p, &vmarker_trial(fit))?;
-        written.push(p);
-    }
+        if let Some((model, report)) = extras.conditioning {
+            add_conditioning(&mut json, fit, model, report);
+        }
+        if let Some(obj) = json.as_object_mut() {
+            if !extras.read_warnings.is_empty() {
+                if let Some(serde_json::Value::Array(list)) = obj.get_mut("warnings") {
+                    let read = extras.read_warnings.iter().cloned().map(Into::into);
+                    list.splice(0..0, read);
+                }
+            }
+            if let Some(input) = extras.input {
+                let input = serde_json::to_value(input)
+                    .map_err(|e| Error::new(&summary, ErrorKind::Unwritable(e.to_string())))?;
+                obj.insert("input".into(), input);
+            }
+        }
+        let bytes = serde_json::to_vec_pretty(&json)
+            .map_err(|e| Error::new(&summary, ErrorKind::Unwritable(e.to_string())))?;
+        linkfit_io::atomic::write_bytes_atomic(&summary, &bytes)
+    };
+    let write_poses = || -> Result<(), Error> {
+        match kin {
+            Some(k) => {
+                // As [`fit_with_kinematic_poses`]: the fit's segments with Step 3's poses.
+                let links: Vec<(&str, &SegmentFrames)> = fit
+                    .segments
+                    .iter()
+                    .enumerate()
+                    .map(|(i, s)| {
+                        let poses = k.segments.get(i).map_or(&s.link, |k| &k.poses);
+                        (s.name.as_str(), poses)
+                    })
+                    .collect();
+                linkfit_io::atomic::write_atomic(&poses, |w| tables::poses_csv_of(fit, &links, w))
+            }
+            None => linkfit_io::atomic::write_atomic(&poses, |w| poses_csv(fit, w)),
+        }
+    };
+    let write_angles = || match kin {
+        Some(k) => linkfit_io::atomic::write_atomic(&angles, |w| kinematics_angles_csv(fit, k, w)),
+        None => linkfit_io::atomic::write_atomic(&angles, |w| angles_csv(fit, w)),
+    };
+    let write_centres = || write_joint_centres_trc(&centres, fit);
+    let write_vmarkers = || match &vmarkers {
+        Some(p) => write_vmarkers_trc(p, fit),
+        None => Ok(()),
+    };
+    // The largest files first, so that the pool's threads finish together.
+    let ((r_vmarkers, r_poses), ((r_angles, r_centres), r_summary)) = rayon::join(
+        || rayon::join(write_vmarkers, write_poses),
+        || rayon::join(|| rayon::join(write_angles, write_centres), write_summary),
+    );
+    r_summary?;
+    r_poses?;
+    r_angles?;
+    r_centres?;
+    r_vmarkers?;
+    let mut written = vec![summary, poses, angles, centres];
+    written.extend(vmarkers);
     Ok(written)
 }

@@ -4,15 +4,30 @@
 
 use serde_json::{json, Map, Value};
 
+use nalgebra::Matrix3;
+
+use linkfit_core::estimate::euler::NEAR_SINGULAR_RAD;
 use linkfit_core::estimate::{EulerAngles, Fit, Sequence};
 
 fn v3(v: &nalgebra::Vector3<f64>) -> Value {
     json!([v.x, v.y, v.z])
 }
 
+/// `sin` of [`NEAR_SINGULAR_RAD`] rounded down: a posture whose `A13 = sin(theta)` is smaller
+/// in magnitude is not near the singular configuration of x-y-z, so its angles need not be
+/// computed to know it.
+const NEAR_SINGULAR_SIN_BELOW: f64 = 0.9998;
+
+/// Whether the x-y-z decomposition of `a` is near its singular configuration (exactly as
+/// [`EulerAngles::near_singular`] says, computing the angles only where `|A13|` is close).
+fn near_singular(a: &Matrix3<f64>) -> bool {
+    a[(0, 2)].abs() >= NEAR_SINGULAR_SIN_BELOW && EulerAngles::of(a, Sequence::Xyz).near_singular
+}
+
 /// Frames in which the x-y-z decomposition of a posture is near its singular configuration
 /// (|theta| > 89°), for every segment (global posture) and joint (relative posture).
 pub fn near_singular_counts(fit: &Fit) -> Vec<(String, usize)> {
+    debug_assert!(NEAR_SINGULAR_SIN_BELOW < NEAR_SINGULAR_RAD.sin());
     let mut out = Vec::new();
     for s in &fit.segments {
         let c = s
@@ -20,7 +35,7 @@ pub fn near_singular_counts(fit: &Fit) -> Vec<(String, usize)> {
             .poses
             .iter()
             .flatten()
-            .filter(|p| EulerAngles::of(&p.rotation, Sequence::Xyz).near_singular)
+            .filter(|p| near_singular(&p.rotation))
             .count();
         out.push((s.name.clone(), c));
     }
@@ -32,7 +47,10 @@ pub fn near_singular_counts(fit: &Fit) -> Vec<(String, usize)> {
             .zip(ch)
             .filter(|(u, l)| match (u, l) {
                 (Some(u), Some(l)) => {
-                    EulerAngles::of(&u.rotation.tr_mul(&l.rotation), Sequence::Xyz).near_singular
+                    // (A_uᵀ A_l)_13 alone decides most frames; the product only when close.
+                    let a13 = u.rotation.column(0).dot(&l.rotation.column(2));
+                    a13.abs() >= NEAR_SINGULAR_SIN_BELOW
+                        && near_singular(&u.rotation.tr_mul(&l.rotation))
                 }
                 _ => false,
             })

@@ -1,12 +1,15 @@
-//! `poses.csv`, `angles.csv` and the trials behind `joint_centres.trc` and `vmarkers.trc`.
+//! `poses.csv`, `angles.csv`, `joint_centres.trc` and `vmarkers.trc`.
 
 use std::io::Write;
+use std::path::Path;
 
 use nalgebra::Vector3;
 
-use super::number::{push_fixed, push_u64};
-use linkfit_core::estimate::{EulerAngles, Fit, Sequence};
+use linkfit_core::estimate::{EulerAngles, Fit, SegmentFrames, Sequence};
 use linkfit_data::trial::{LengthUnit, Markers, Trial};
+use linkfit_io::number::{push_fixed, push_u64};
+use linkfit_io::trc::{self, Layout};
+use linkfit_io::Error;
 
 /// Decimals of positions in metres (micrometres).
 const POS_DECIMALS: u32 = 6;
@@ -27,24 +30,39 @@ fn push_frame_time(buf: &mut Vec<u8>, fit: &Fit, t: usize) {
 /// origin, m, global) and `<seg>_r11 ... <seg>_r33` (the posture A, row-major). A segment
 /// without a pose in a frame has empty fields there. `frame` is the file's frame number.
 pub fn poses_csv(fit: &Fit, w: &mut impl Write) -> std::io::Result<()> {
+    let links: Vec<(&str, &SegmentFrames)> = fit
+        .segments
+        .iter()
+        .map(|s| (s.name.as_str(), &s.link))
+        .collect();
+    poses_csv_of(fit, &links, w)
+}
+
+/// [`poses_csv`] of the link poses `links` (segment name, poses), one per segment of `fit`
+/// (whose frame numbers and times are used).
+pub(crate) fn poses_csv_of(
+    fit: &Fit,
+    links: &[(&str, &SegmentFrames)],
+    w: &mut impl Write,
+) -> std::io::Result<()> {
     let mut head = String::from("frame,time_s");
-    for s in &fit.segments {
+    for (name, _) in links {
         for c in ["ox", "oy", "oz"] {
-            head.push_str(&format!(",{}_{c}", s.name));
+            head.push_str(&format!(",{name}_{c}"));
         }
         for i in 1..=3 {
             for j in 1..=3 {
-                head.push_str(&format!(",{}_r{i}{j}", s.name));
+                head.push_str(&format!(",{name}_r{i}{j}"));
             }
         }
     }
     head.push('\n');
     w.write_all(head.as_bytes())?;
-    let mut buf = Vec::with_capacity(1 << 16);
+    let mut buf = Vec::with_capacity(1 << 17);
     for t in 0..fit.n_frames {
         push_frame_time(&mut buf, fit, t);
-        for s in &fit.segments {
-            match &s.link.poses[t] {
+        for (_, link) in links {
+            match &link.poses[t] {
                 Some(p) => {
                     for k in 0..3 {
                         buf.push(b',');
@@ -61,7 +79,7 @@ pub fn poses_csv(fit: &Fit, w: &mut impl Write) -> std::io::Result<()> {
             }
         }
         buf.push(b'\n');
-        if buf.len() > 1 << 15 {
+        if buf.len() > 1 << 16 {
             w.write_all(&buf)?;
             buf.clear();
         }
@@ -125,6 +143,18 @@ pub fn angles_csv(fit: &Fit, w: &mut impl Write) -> std::io::Result<()> {
     w.write_all(&buf)
 }
 
+/// The TRC layout of a fit's computed trajectories (`labels`), in millimetres.
+fn layout<'a>(fit: &Fit, file_name: &'a str, labels: &'a [String]) -> Layout<'a> {
+    Layout {
+        file_name,
+        rate_hz: fit.point_rate_hz,
+        first_frame: fit.first_frame,
+        units: LengthUnit::Mm,
+        labels,
+        n_frames: fit.n_frames,
+    }
+}
+
 fn trial_of(fit: &Fit, labels: Vec<String>, samples: Vec<Option<Vector3<f64>>>) -> Trial {
     let markers = Markers::from_samples(labels, fit.n_frames, samples);
     let mut t = Trial::from_markers(markers, fit.point_rate_hz);
@@ -132,6 +162,42 @@ fn trial_of(fit: &Fit, labels: Vec<String>, samples: Vec<Option<Vector3<f64>>>) 
     t.units = LengthUnit::Mm;
     t.source = format!("linkfit fit of {}", fit.source);
     t
+}
+
+fn set(slot: &mut [f64; 3], p: Option<Vector3<f64>>) {
+    *slot = p.map_or([f64::NAN; 3], |p| [p.x, p.y, p.z]);
+}
+
+/// Writes `path` (atomically) as the TRC file of the joint-centre trajectories: the trial of
+/// [`joint_centre_trial`], computed frame by frame as it is written.
+pub fn write_joint_centres_trc(path: &Path, fit: &Fit) -> Result<(), Error> {
+    let labels: Vec<String> = fit.joints.iter().map(|j| j.name.clone()).collect();
+    let name = file_name(path);
+    let layout = layout(fit, &name, &labels);
+    trc::write_frames(path, &layout, |t, row| {
+        for (slot, j) in row.iter_mut().zip(&fit.joints) {
+            set(slot, j.centres[t]);
+        }
+    })
+}
+
+/// Writes `path` (atomically) as the TRC file of the v-marker trajectories: the trial of
+/// [`vmarker_trial`], computed frame by frame as it is written.
+pub fn write_vmarkers_trc(path: &Path, fit: &Fit) -> Result<(), Error> {
+    let labels: Vec<String> = fit.vmarkers.iter().map(|v| v.label.clone()).collect();
+    let name = file_name(path);
+    let layout = layout(fit, &name, &labels);
+    trc::write_frames(path, &layout, |t, row| {
+        for (slot, v) in row.iter_mut().zip(&fit.vmarkers) {
+            set(slot, v.position(&fit.segments[v.segment].link, t));
+        }
+    })
+}
+
+fn file_name(path: &Path) -> String {
+    path.file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default()
 }
 
 /// The joint-centre trajectories as a trial (labels = joint names; positions m, global;
