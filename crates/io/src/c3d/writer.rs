@@ -14,9 +14,9 @@
 //!
 //! A trial longer than 65535 frames is written as Vicon and C3Dserver write one: POINT:FRAMES
 //! = 65535, the count in POINT:LONG_FRAMES (a float) and the frame range in
-//! TRIAL:ACTUAL_START_FIELD / ACTUAL_END_FIELD, which py-c3d and linkfit read whole; a reader
-//! that knows neither convention (ezc3d 1.7.2) reads the first 65535 frames. (A float
-//! POINT:FRAMES, which linkfit reads too, makes ezc3d refuse the file.)
+//! TRIAL:ACTUAL_START_FIELD / ACTUAL_END_FIELD, so that a reader that knows either convention
+//! reads it whole (py-c3d 0.6 takes the TRIAL range, ezc3d 1.7.2 LONG_FRAMES). A float
+//! POINT:FRAMES, which linkfit wrote before and still reads, makes ezc3d refuse the file.
 
 use std::io::Write;
 use std::path::Path;
@@ -197,10 +197,9 @@ fn count_param(name: &str, n: usize) -> Parameter {
 
 /// POINT:FRAMES, and POINT:LONG_FRAMES when the trial is long or the parameters had it: a
 /// trial of more than 65535 frames gets POINT:FRAMES = 65535 (an integer at all its 16 bits,
-/// as Vicon writes it; a float there makes ezc3d refuse the file) and its true count in
-/// POINT:LONG_FRAMES (a float, as C3Dserver writes it) and in TRIAL:ACTUAL_START_FIELD /
-/// ACTUAL_END_FIELD ([`set_trial_range`]), so that every reader that knows either convention
-/// sees the whole trial.
+/// as Vicon writes it; a float there makes ezc3d refuse the file) and its count in
+/// POINT:LONG_FRAMES (a float, as C3Dserver writes it), besides the frame range in
+/// TRIAL:ACTUAL_START_FIELD / ACTUAL_END_FIELD ([`set_trial_range`]).
 fn set_frame_count(g: &mut super::parameters::Group, n: usize) {
     g.set(count_param("FRAMES", n.min(65535)));
     let had_long = g
