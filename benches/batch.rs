@@ -77,7 +77,7 @@ fn main() {
                 .expect("batch");
             let dt = t0.elapsed().as_secs_f64();
             let _ = std::fs::remove_dir_all(&out);
-            if best.as_ref().map_or(true, |(b, _)| dt < *b) {
+            if best.as_ref().is_none_or(|(b, _)| dt < *b) {
                 best = Some((dt, s));
             }
         }

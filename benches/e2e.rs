@@ -95,7 +95,7 @@ fn main() {
                 s(t4, t5),
                 s(t0, t5),
             ];
-            if best.map_or(true, |b| run[5] < b[5]) {
+            if best.is_none_or(|b| run[5] < b[5]) {
                 best = Some(run);
             }
             bytes = dir_bytes(&out);

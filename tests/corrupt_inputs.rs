@@ -347,7 +347,7 @@ fn only() -> Option<(usize, usize)> {
 }
 
 fn selected(seed: usize, variant: usize) -> bool {
-    only().map_or(true, |o| o == (seed, variant))
+    only().is_none_or(|o| o == (seed, variant))
 }
 
 fn dump(bytes: &[u8]) {

@@ -166,7 +166,7 @@ fn no_output_is_written_outside_the_atomic_writer() {
                 stack.push(p);
                 continue;
             }
-            if p.extension().map_or(true, |x| x != "rs") || p.ends_with("io/atomic.rs") {
+            if p.extension().is_none_or(|x| x != "rs") || p.ends_with("io/atomic.rs") {
                 continue;
             }
             let text = std::fs::read_to_string(&p).unwrap();

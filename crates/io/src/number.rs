@@ -94,15 +94,15 @@ const SCRATCH: usize = 48;
 fn round_scaled(a: f64, d: usize) -> Option<u64> {
     let p = POW10[d];
     let s = a * p;
-    if !(s < TWO_POW_53) {
+    if s >= TWO_POW_53 {
         return None;
     }
-    let f = s.floor();
+    // The integer part by truncation (s ≥ 0; a conversion, where `floor` may be a libm call).
+    let n = s as u64;
     // Exact: s < 2^53, so its integer part and fraction are doubles.
-    let r = s - f;
+    let r = s - n as f64;
     // |a·p − s| ≤ s · 2^-53: decide directly unless r is that close to one half.
     let tol = s * (2.0 / TWO_POW_53);
-    let n = f as u64;
     let up = if (r - 0.5).abs() > tol {
         r > 0.5
     } else {
@@ -403,8 +403,8 @@ mod tests {
         assert_eq!(fixed(1e300, 2), format!("{:.2}", 1e300));
         // Beyond the fast path (> 15 digits before the rounding position): exact digits.
         assert_eq!(
-            fixed(12_345_678.123_456_789, 9),
-            format!("{:.9}", 12_345_678.123_456_789)
+            fixed(12_345_678.123_456_79, 9),
+            format!("{:.9}", 12_345_678.123_456_79)
         );
     }
 

@@ -406,7 +406,7 @@ impl StaticCalibration {
                 if change > opts.max_distance_change_m {
                     score[a] += change;
                     score[b] += change;
-                    if worst.map_or(true, |w| change > (w.2 - w.3).abs()) {
+                    if worst.is_none_or(|w| change > (w.2 - w.3).abs()) {
                         worst = Some((a, b, m, s));
                     }
                 }

@@ -351,7 +351,7 @@ pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model
     let mut placed = vec![false; n];
     while order.len() < n {
         for i in 0..n {
-            if !placed[i] && parent[i].map_or(true, |p| placed[p]) {
+            if !placed[i] && parent[i].is_none_or(|p| placed[p]) {
                 placed[i] = true;
                 order.push(i);
             }

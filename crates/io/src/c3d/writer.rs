@@ -401,7 +401,7 @@ fn set_force_platforms(ps: &mut Parameters, trial: &Trial, from_m: f64) {
         for p in fps {
             match &p.cal_matrix {
                 Some(m) if m.len() == cal_len => cal.extend(m.iter().map(|&v| v as f32)),
-                _ => cal.extend(std::iter::repeat(0.0f32).take(cal_len)),
+                _ => cal.extend(std::iter::repeat_n(0.0f32, cal_len)),
             }
         }
         g.set(Parameter::floats("CAL_MATRIX", vec![side, side, n], cal));

@@ -407,10 +407,10 @@ pub fn decimate_line(points: &[Option<(f64, f64)>], max_points: usize) -> Vec<Op
                         runs += 1;
                     }
                     prev_valid = true;
-                    if lo.map_or(true, |(_, l)| q.1 < l.1) {
+                    if lo.is_none_or(|(_, l)| q.1 < l.1) {
                         lo = Some((i, q));
                     }
-                    if hi.map_or(true, |(_, h)| q.1 > h.1) {
+                    if hi.is_none_or(|(_, h)| q.1 > h.1) {
                         hi = Some((i, q));
                     }
                 }
