@@ -3,7 +3,8 @@
 //! shortest round-trip digits, not a fixed number of decimals, so it cannot write linkfit's
 //! files; it is here for scale), and integers by `itoa` (what linkfit uses) against a
 //! digit-pair loop and `write!`. The values are like a fit's: positions in metres, posture
-//! entries, angles in degrees, millimetres. Run with `cargo bench --bench number`.
+//! entries, angles in degrees, millimetres. Run with `cargo bench --bench number`
+//! (`LINKFIT_NUMBERS=n` for another count than a million).
 
 use std::hint::black_box;
 use std::io::Write as _;
@@ -11,9 +12,17 @@ use std::time::Instant;
 
 use linkfit::io::number::{push_fixed, push_significant, push_u64};
 
+/// How many numbers each case formats (`LINKFIT_NUMBERS`, default a million).
+fn count() -> usize {
+    std::env::var("LINKFIT_NUMBERS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(1_000_000)
+}
+
 fn values() -> Vec<f64> {
     let mut state = 0x853c_49e6_748f_ea9bu64;
-    (0..1_000_000)
+    (0..count())
         .map(|i| {
             state = state
                 .wrapping_mul(6364136223846793005)
@@ -30,6 +39,12 @@ fn values() -> Vec<f64> {
 }
 
 fn bench(label: &str, n: usize, mut f: impl FnMut(&mut Vec<u8>)) {
+    // `LINKFIT_NUMBER_CASE=text` runs only the cases whose label contains it.
+    if let Ok(only) = std::env::var("LINKFIT_NUMBER_CASE") {
+        if !label.contains(&only) {
+            return;
+        }
+    }
     let mut buf = Vec::with_capacity(64 << 20);
     let mut best = f64::INFINITY;
     for _ in 0..5 {

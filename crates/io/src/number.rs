@@ -90,17 +90,19 @@ const SCRATCH: usize = 48;
 
 /// `a · 10^d` (`a ≥ 0`, finite) rounded to the nearest integer, ties up, exactly; `None`
 /// when the product reaches 2^53 (the caller then formats otherwise).
-#[inline]
+#[inline(always)]
 fn round_scaled(a: f64, d: usize) -> Option<u64> {
     let p = POW10[d];
     let s = a * p;
     if s >= TWO_POW_53 {
         return None;
     }
-    // The integer part by truncation (s ≥ 0; a conversion, where `floor` may be a libm call).
-    let n = s as u64;
+    // The integer part by truncation (0 ≤ s < 2^53: the signed conversions are single
+    // instructions, where `floor` may be a libm call and the unsigned ones need fix-ups).
+    let n = s as i64;
     // Exact: s < 2^53, so its integer part and fraction are doubles.
     let r = s - n as f64;
+    let n = n as u64;
     // |a·p − s| ≤ s · 2^-53: decide directly unless r is that close to one half.
     let tol = s * (2.0 / TWO_POW_53);
     let up = if (r - 0.5).abs() > tol {
@@ -115,8 +117,37 @@ fn round_scaled(a: f64, d: usize) -> Option<u64> {
     Some(n + u64::from(up))
 }
 
+/// `(n / 10^k, n % 10^k)` for `k` ≤ 15, each a division by a constant (a multiplication),
+/// where dividing by a power looked up at run time would be a slow hardware division.
+#[inline(always)]
+fn split_pow10(n: u64, k: usize) -> (u64, u64) {
+    macro_rules! by {
+        ($p:expr) => {
+            (n / $p, n % $p)
+        };
+    }
+    match k {
+        0 => (n, 0),
+        1 => by!(10),
+        2 => by!(100),
+        3 => by!(1_000),
+        4 => by!(10_000),
+        5 => by!(100_000),
+        6 => by!(1_000_000),
+        7 => by!(10_000_000),
+        8 => by!(100_000_000),
+        9 => by!(1_000_000_000),
+        10 => by!(10_000_000_000),
+        11 => by!(100_000_000_000),
+        12 => by!(1_000_000_000_000),
+        13 => by!(10_000_000_000_000),
+        14 => by!(100_000_000_000_000),
+        _ => by!(1_000_000_000_000_000),
+    }
+}
+
 /// Number of decimal digits of `n` (1 for 0).
-#[inline]
+#[inline(always)]
 fn digit_count(n: u64) -> usize {
     let mut k = 1;
     while k < 20 && n >= POW10_U64[k] {
@@ -126,25 +157,38 @@ fn digit_count(n: u64) -> usize {
 }
 
 /// Writes exactly `width` decimal digits of `n` (zero-padded on the left; `n < 10^width`)
-/// ending at `end` in `buf`.
-#[inline]
-fn write_digits(buf: &mut [u8; SCRATCH], end: usize, mut n: u64, width: usize) {
+/// ending at `end` in `buf`, two at a time (32-bit arithmetic below 2^32).
+#[inline(always)]
+fn write_digits(buf: &mut [u8; SCRATCH], end: usize, n: u64, width: usize) {
     let start = end - width;
     let mut i = end;
+    let mut n = n;
+    // Above 2^32 (at most 16 digits here), peel 8 digits at a time in 64 bits.
+    while n > u64::from(u32::MAX) && i >= start + 8 {
+        let mut low = (n % 100_000_000) as u32;
+        n /= 100_000_000;
+        for _ in 0..4 {
+            let r = (low % 100) as usize * 2;
+            low /= 100;
+            i -= 2;
+            buf[i..i + 2].copy_from_slice(&DIGIT_PAIRS[r..r + 2]);
+        }
+    }
+    let mut m = n as u32;
     while i >= start + 2 {
-        let r = (n % 100) as usize * 2;
-        n /= 100;
+        let r = (m % 100) as usize * 2;
+        m /= 100;
         i -= 2;
         buf[i..i + 2].copy_from_slice(&DIGIT_PAIRS[r..r + 2]);
     }
     if i > start {
-        buf[start] = b'0' + (n % 10) as u8;
+        buf[start] = b'0' + (m % 10) as u8;
     }
 }
 
 /// Appends the first `len` bytes of a scratch buffer to `out`: one copy of constant length
 /// (inlined, no call into `memcpy` for a handful of bytes), then the vector is cut to `len`.
-#[inline]
+#[inline(always)]
 fn append(out: &mut Vec<u8>, scratch: &[u8; SCRATCH], len: usize) {
     let at = out.len();
     out.extend_from_slice(scratch);
@@ -153,7 +197,7 @@ fn append(out: &mut Vec<u8>, scratch: &[u8; SCRATCH], len: usize) {
 
 /// Lays out `[-]int[.frac]` at the start of `buf` (`frac` with exactly `width` digits, none
 /// when `width` is 0) and returns its length.
-#[inline]
+#[inline(always)]
 fn layout(buf: &mut [u8; SCRATCH], negative: bool, int: u64, frac: u64, width: usize) -> usize {
     let mut at = 0;
     if negative {
@@ -181,7 +225,7 @@ fn push_fmt(out: &mut Vec<u8>, args: std::fmt::Arguments<'_>) {
 /// rounded (see the module documentation). Non-finite values are written as Rust writes them
 /// (`NaN`, `inf`, `-inf`); magnitudes of 10^9 and above, and those whose digits do not fit the
 /// fast path, through Rust's own exact formatting.
-#[inline]
+#[inline(always)]
 pub fn push_fixed(out: &mut Vec<u8>, x: f64, decimals: u32) {
     let d = decimals.min(MAX_DECIMALS) as usize;
     let a = x.abs();
@@ -190,9 +234,9 @@ pub fn push_fixed(out: &mut Vec<u8>, x: f64, decimals: u32) {
         push_fmt(out, format_args!("{x:.d$}"));
         return;
     };
-    let unit = POW10_U64[d];
+    let (int, frac) = split_pow10(n, d);
     let mut buf = [0u8; SCRATCH];
-    let len = layout(&mut buf, x < 0.0 && n != 0, n / unit, n % unit, d);
+    let len = layout(&mut buf, x < 0.0 && n != 0, int, frac, d);
     append(out, &buf, len);
 }
 
@@ -200,7 +244,7 @@ pub fn push_fixed(out: &mut Vec<u8>, x: f64, decimals: u32) {
 /// 10^12 to 10^15) in plain decimal notation, trailing zeros dropped (`246.329`, `-0.0517`, `0`), or in exponent notation with the same
 /// digits (`-1e-4`, `2.5e15`) below 10^-3 or from 10^15 in magnitude. Non-finite values are
 /// written `NaN`.
-#[inline]
+#[inline(always)]
 pub fn push_significant(out: &mut Vec<u8>, v: f64) {
     if v == 0.0 {
         out.push(b'0');
@@ -235,8 +279,7 @@ pub fn push_significant(out: &mut Vec<u8>, v: f64) {
         push_exponent(out, v);
         return;
     };
-    let unit = POW10_U64[decimals];
-    let (int, mut frac) = (n / unit, n % unit);
+    let (int, mut frac) = split_pow10(n, decimals);
     // Trailing zeros of the fraction are dropped.
     let mut width = decimals;
     while width > 0 && frac % 10 == 0 {
