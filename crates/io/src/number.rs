@@ -33,10 +33,11 @@
 //! **Why not a crate for the decimals.** `ryu` and `zmij` write the *shortest* digits that
 //! read back to the same double (up to 17), not a fixed number of decimals or significant
 //! digits, so they cannot write these files' digits. Measured (`cargo bench --bench number`,
-//! one core, numbers like a fit's: positions in metres, postures, angles): [`push_fixed`]
-//! with 6 decimals about 9 ns a number, `ryu`'s shortest form about 20 ns, `write!` with
-//! `{:.6}` about 65 ns. Integers: `itoa` and a digit-pair loop of our own are within a
-//! nanosecond of each other, so the well-kept crate is used.
+//! instructions a number counted by callgrind, numbers like a fit's: positions in metres,
+//! postures, angles, millimetres): [`push_fixed`] with 6 decimals 135, with 9 decimals 151,
+//! [`push_significant`] 245; `write!` with `{:.6}` 929; `ryu`'s shortest form 363. Integers:
+//! `itoa` 95 and a digit-pair loop of our own 86, within a few percent in time, so the
+//! well-kept crate is used.
 
 use std::io::Write as _;
 
