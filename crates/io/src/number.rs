@@ -87,7 +87,7 @@ const DIGIT_PAIRS: &[u8; 200] = b"0001020304050607080910111213141516171819\
 
 /// Bytes of the stack buffer a number is made in: a sign, up to 16 integer digits, the point
 /// and up to 15 decimals fit, with room to spare for the fixed-length copy.
-const SCRATCH: usize = 48;
+const BUF_LEN: usize = 48;
 
 /// `a · 10^d` (`a ≥ 0`, finite) rounded to the nearest integer, ties up, exactly; `None`
 /// when the product reaches 2^53 (the caller then formats otherwise).
@@ -160,7 +160,7 @@ fn digit_count(n: u64) -> usize {
 /// Writes exactly `width` decimal digits of `n` (zero-padded on the left; `n < 10^width`)
 /// ending at `end` in `buf`, two at a time (32-bit arithmetic below 2^32).
 #[inline(always)]
-fn write_digits(buf: &mut [u8; SCRATCH], end: usize, n: u64, width: usize) {
+fn write_digits(buf: &mut [u8; BUF_LEN], end: usize, n: u64, width: usize) {
     let start = end - width;
     let mut i = end;
     let mut n = n;
@@ -187,19 +187,19 @@ fn write_digits(buf: &mut [u8; SCRATCH], end: usize, n: u64, width: usize) {
     }
 }
 
-/// Appends the first `len` bytes of a scratch buffer to `out`: one copy of constant length
+/// Appends the first `len` bytes of a stack buffer to `out`: one copy of constant length
 /// (inlined, no call into `memcpy` for a handful of bytes), then the vector is cut to `len`.
 #[inline(always)]
-fn append(out: &mut Vec<u8>, scratch: &[u8; SCRATCH], len: usize) {
+fn append(out: &mut Vec<u8>, digits: &[u8; BUF_LEN], len: usize) {
     let at = out.len();
-    out.extend_from_slice(scratch);
+    out.extend_from_slice(digits);
     out.truncate(at + len);
 }
 
 /// Lays out `[-]int[.frac]` at the start of `buf` (`frac` with exactly `width` digits, none
 /// when `width` is 0) and returns its length.
 #[inline(always)]
-fn layout(buf: &mut [u8; SCRATCH], negative: bool, int: u64, frac: u64, width: usize) -> usize {
+fn layout(buf: &mut [u8; BUF_LEN], negative: bool, int: u64, frac: u64, width: usize) -> usize {
     let mut at = 0;
     if negative {
         buf[0] = b'-';
@@ -236,7 +236,7 @@ pub fn push_fixed(out: &mut Vec<u8>, x: f64, decimals: u32) {
         return;
     };
     let (int, frac) = split_pow10(n, d);
-    let mut buf = [0u8; SCRATCH];
+    let mut buf = [0u8; BUF_LEN];
     let len = layout(&mut buf, x < 0.0 && n != 0, int, frac, d);
     append(out, &buf, len);
 }
@@ -287,7 +287,7 @@ pub fn push_significant(out: &mut Vec<u8>, v: f64) {
         frac /= 10;
         width -= 1;
     }
-    let mut buf = [0u8; SCRATCH];
+    let mut buf = [0u8; BUF_LEN];
     let len = layout(&mut buf, v < 0.0 && n != 0, int, frac, width);
     append(out, &buf, len);
 }
@@ -295,7 +295,7 @@ pub fn push_significant(out: &mut Vec<u8>, v: f64) {
 /// [`push_significant`]'s exponent form: Rust's `{:.11e}` with the mantissa's trailing zeros
 /// dropped (`1.5e-4`, `-2e15`).
 fn push_exponent(out: &mut Vec<u8>, v: f64) {
-    let mut buf = [0u8; SCRATCH];
+    let mut buf = [0u8; BUF_LEN];
     let mut cursor = std::io::Cursor::new(&mut buf[..]);
     let prec = (SIGNIFICANT_DIGITS - 1) as usize;
     if write!(cursor, "{v:.prec$e}").is_err() {
