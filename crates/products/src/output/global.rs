@@ -8,10 +8,10 @@ use std::io::Write;
 
 use serde_json::{json, Map, Value};
 
-use super::number::{push_fixed, push_u64};
 use linkfit_core::estimate::{ErrorStats, Fit};
 use linkfit_core::solver::{FrameStatus, GlobalReport, Start};
 use linkfit_data::SolverChoice;
+use linkfit_io::number::{push_fixed, push_u64};
 
 const TIME_DECIMALS: u32 = 6;
 const DIST_DECIMALS: u32 = 6;
