@@ -173,7 +173,7 @@ pub fn functional_universal(q: &[Matrix3<f64>]) -> Option<UniversalAxes> {
             rms,
             spread_rad: [spread_about(&a1, &b), spread_about(&a2, &d)],
         };
-        if best.map_or(true, |b| cand.rms < b.rms) {
+        if best.is_none_or(|b| cand.rms < b.rms) {
             best = Some(cand);
         }
     }
