@@ -10,12 +10,14 @@
 //! ([`io::read_trial`]: C3D or TRC) returns a [`Trial`] (marker trajectories in metres, missing
 //! samples explicit, analog channels, force platforms, events). [`condition`] fills short gaps
 //! and low-pass filters it. A [`Model`] (a tree of segments, the markers on each, how each
-//! segment's tentative frame is made, the spherical joints; [`model::load`] reads a TOML file or
+//! segment's tentative frame is made, the joints; [`model::load`] reads a TOML file or
 //! a built-in) is matched to the trial's labels ([`model::labels::apply`]). [`estimate::fit`]
 //! then builds every segment's tentative frame per frame (Step 1), solves the constant joint
 //! vectors by least squares (Step 2, the paper's Eq. 3), connects the chain (Eq. 4–6), and
 //! validates it with virtual markers (Eq. 8); [`estimate::anatomical_kinematics`] expresses it
-//! in anatomical frames with clinical joint angles (Step 3). [`skin`] measures how marker slip
+//! in anatomical frames with clinical joint angles (Step 3). [`solver::solve_global`] refits the
+//! whole chain to all markers at once, frame by frame, with the model's joint types (spherical,
+//! hinge, universal), returning a fit of the same shape. [`skin`] measures how marker slip
 //! moves the posture (the paper's Sec. III-B). [`output`] writes the results, [`report`] draws
 //! them, [`export`] hands them to OpenSim, C3D readers and animation tools; [`pipeline`] chains
 //! the stages for one trial and [`batch`] for many; [`simulate`] makes trials with known answers.
@@ -27,7 +29,7 @@
 //!
 //! 1. `linkfit-data`: [`trial`], [`model`], [`request`] — plain types;
 //! 2. `linkfit-io`: [`io`] — C3D, TRC and CSV readers and writers;
-//! 3. `linkfit-core`: [`condition`], [`estimate`], [`skin`], [`simulate`] — no I/O;
+//! 3. `linkfit-core`: [`condition`], [`estimate`], [`solver`], [`skin`], [`simulate`] — no I/O;
 //! 4. `linkfit-products`: [`output`], [`export`], [`report`], [`inspect`];
 //! 5. `linkfit-app`: [`pipeline`], [`batch`];
 //! 6. front ends: the `linkfit` command line (feature `cli`, on by default), Python.

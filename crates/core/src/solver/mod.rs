@@ -23,6 +23,22 @@
 //!
 //! Units: metres and radians; positions global (lab frame) unless a doc comment says the
 //! link's frame.
+//!
+//! ```
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! use linkfit_core::estimate::{fit, FitOptions};
+//! use linkfit_core::simulate::{simulate, SimOptions};
+//! use linkfit_core::solver::{solve_global, GlobalOptions};
+//! let sim = simulate(&SimOptions { frames: 300, noise_sd_m: 0.001, ..SimOptions::default() })?;
+//! let model = linkfit_data::model::builtin::paper_right_leg();
+//! let chain = fit(&sim.trial, &model, &FitOptions::default())?;
+//! let global = solve_global(&sim.trial, &model, &chain, &GlobalOptions::default())?;
+//! assert_eq!(global.report.converged(), 300);
+//! let (mean_iterations, _) = global.report.iterations();
+//! println!("{mean_iterations:.1} iterations per frame, residual {:.2} mm",
+//!     global.report.frame_rms_stats.mean_m * 1e3);
+//! # Ok(()) }
+//! ```
 
 pub mod axes;
 pub mod chain;
