@@ -214,6 +214,7 @@ fn synthetic() -> Trial {
         origin: [0.0, 0.0, -0.04],
         channels: vec![Some(0), Some(1), Some(2), None, None, None],
         cal_matrix: None,
+        zero: None,
     }];
     t
 }

@@ -14,5 +14,5 @@ pub mod request;
 pub mod trial;
 
 pub use model::Model;
-pub use request::{AngleSequence, FitRequest};
+pub use request::{AngleSequence, DynamicsRequest, FitRequest, MomentFrame, PlateAssignment};
 pub use trial::{Markers, Trial};

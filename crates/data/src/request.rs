@@ -49,6 +49,68 @@ pub struct FitRequest {
     /// distance between two of its markers and in one marker's fit residual. `None`: 10 mm.
     #[serde(default)]
     pub cluster_tolerance_m: Option<f64>,
+    /// Inverse dynamics, when asked for (`--dynamics`).
+    #[serde(default)]
+    pub dynamics: Option<DynamicsRequest>,
+}
+
+/// The frame in which `dynamics.csv` resolves joint forces and moments (`--moments-in`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MomentFrame {
+    /// The proximal (parent) segment's anatomical frame (the default).
+    #[default]
+    Proximal,
+    /// The distal (child) segment's anatomical frame.
+    Distal,
+    /// The joint coordinate system of the angle sequence: the three axes the joint angles
+    /// rotate about (x: ab/adduction, y: rotation, z: flexion).
+    Jcs,
+    /// The lab (global) frame.
+    Lab,
+}
+
+impl MomentFrame {
+    /// `proximal`, `distal`, `jcs` or `lab`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            MomentFrame::Proximal => "proximal",
+            MomentFrame::Distal => "distal",
+            MomentFrame::Jcs => "jcs",
+            MomentFrame::Lab => "lab",
+        }
+    }
+}
+
+/// A manual foot–plate assignment (`--plate N=SIDE`): plate `plate` (1-based, as the C3D
+/// numbers them) goes to `to`: `right`, `left`, a segment's name, or `none` (ignored).
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct PlateAssignment {
+    /// The platform, 1-based.
+    pub plate: usize,
+    /// `right`, `left`, a segment's name, or `none`.
+    pub to: String,
+}
+
+/// What inverse dynamics needs beyond the fit: see `linkfit_core::dynamics`.
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+pub struct DynamicsRequest {
+    /// Body mass (kg), `--mass`; without it the C3D's `PROCESSING:Bodymass` or
+    /// `SUBJECTS`/`SUBJECT:WEIGHT` when present — never a guess.
+    #[serde(default)]
+    pub mass_kg: Option<f64>,
+    /// An OpenSim external-loads data file (`.mot`/`.sto`), instead of the C3D's platforms.
+    #[serde(default)]
+    pub grf: Option<String>,
+    /// The OpenSim `ExternalLoads` setup (`.xml`) saying which columns go to which body.
+    #[serde(default)]
+    pub grf_setup: Option<String>,
+    /// Manual foot–plate assignments; plates not named are assigned automatically.
+    #[serde(default)]
+    pub plates: Vec<PlateAssignment>,
+    /// The frame of the joint force and moment columns.
+    #[serde(default)]
+    pub moments_in: MomentFrame,
 }
 
 impl Default for FitRequest {
@@ -71,6 +133,7 @@ impl FitRequest {
             cluster_tolerance_m: None,
             fill_gaps: None,
             lowpass_hz: None,
+            dynamics: None,
         }
     }
 
@@ -91,6 +154,11 @@ impl FitRequest {
             },
             map: self.map.as_deref().map(abs),
             static_trial: self.static_trial.as_deref().map(abs),
+            dynamics: self.dynamics.as_ref().map(|d| DynamicsRequest {
+                grf: d.grf.as_deref().map(abs),
+                grf_setup: d.grf_setup.as_deref().map(abs),
+                ..d.clone()
+            }),
             ..self.clone()
         }
     }

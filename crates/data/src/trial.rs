@@ -313,6 +313,10 @@ pub struct ForcePlatform {
     /// Calibration matrix of a type-4 platform, if present, in the file's order
     /// (`FORCE_PLATFORM:CAL_MATRIX`, first index fastest).
     pub cal_matrix: Option<Vec<f64>>,
+    /// `FORCE_PLATFORM:ZERO`: the first and last frame (the file's numbering, as
+    /// [`Trial::first_frame`]) of the range whose mean is the platform's zero baseline, when the
+    /// file gives a range (first ≥ 1, last ≥ first); `None` otherwise (`0 0`, `1 0`, absent).
+    pub zero: Option<[u32; 2]>,
 }
 
 /// An event: a foot strike, a foot off, a user mark.

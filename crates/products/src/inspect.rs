@@ -431,6 +431,7 @@ mod tests {
             origin: [0.0; 3],
             channels: vec![Some(0), None],
             cal_matrix: None,
+            zero: None,
         });
         t.events.push(Event {
             label: "Foot Strike".into(),

@@ -376,6 +376,7 @@ pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model
                     .map(|l| l.get_ref().clone())
                     .unwrap_or_default(),
                 anatomical: None,
+                inertia: None,
             }
         })
         .collect();
@@ -457,6 +458,25 @@ pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model
             )
         })?;
         segments[new].anatomical = Some(def);
+    }
+    // Inertial parameters, over the segment's points as anatomical frames are.
+    for (new, &old) in order.iter().enumerate() {
+        let s = &file.segments[old];
+        let Some(i) = &s.inertia else { continue };
+        let seg = s.name.get_ref();
+        let part = joints
+            .iter()
+            .find(|j| j.child == new)
+            .and_then(|j| j.kind)
+            .map(|k| match k {
+                JointKind::Hip => super::BsipPart::Thigh,
+                JointKind::Knee => super::BsipPart::Shank,
+                JointKind::Ankle => super::BsipPart::Foot,
+            });
+        let point = |what: &str, text: &str| segment_point(what, text, new, &segments, &joints);
+        let def = super::inertia::check(i.get_ref(), part, &point)
+            .map_err(|m| err(Some(i.span()), format!("segment {seg}: inertia: {m}")))?;
+        segments[new].inertia = Some(def);
     }
     Ok(Model {
         name: model_name.clone(),
@@ -595,45 +615,58 @@ fn joint_extras(
     })
 }
 
+/// A point of segment `seg` (a marker or landmark of it, a midpoint of them, or a joint of the
+/// segment), parsed and checked; `what` names it in errors.
+fn segment_point(
+    what: &str,
+    text: &str,
+    seg: usize,
+    segments: &[Segment],
+    joints: &[Joint],
+) -> Result<AnatomicalPoint, String> {
+    let s = &segments[seg];
+    let p = parse_anatomical_point(text).map_err(|m| format!("{what}: {m}"))?;
+    for m in p.markers() {
+        if !s.markers.iter().chain(&s.landmarks).any(|x| x == m) {
+            return Err(format!(
+                "{what}: {m:?} is not a marker or landmark of {} (markers: {}; landmarks: {})",
+                s.name,
+                s.markers.join(", "),
+                if s.landmarks.is_empty() {
+                    "none".to_string()
+                } else {
+                    s.landmarks.join(", ")
+                }
+            ));
+        }
+    }
+    if let AnatomicalPoint::Joint(j) = &p {
+        let ok = joints
+            .iter()
+            .any(|x| &x.name == j && (x.parent == seg || x.child == seg));
+        if !ok {
+            let own: Vec<&str> = joints
+                .iter()
+                .filter(|x| x.parent == seg || x.child == seg)
+                .map(|x| x.name.as_str())
+                .collect();
+            return Err(format!(
+                "{what}: joint({j}) is not a joint of {} (its joints: {})",
+                s.name,
+                own.join(", ")
+            ));
+        }
+    }
+    Ok(p)
+}
+
 fn anatomical_frame(
     a: &AnatomicalFile,
     seg: usize,
     segments: &[Segment],
     joints: &[Joint],
 ) -> Result<AnatomicalFrameDef, String> {
-    let s = &segments[seg];
-    let point =
-        |what: &str, text: &str| -> Result<AnatomicalPoint, String> {
-            let p = parse_anatomical_point(text).map_err(|m| format!("{what}: {m}"))?;
-            for m in p.markers() {
-                if !s.markers.iter().chain(&s.landmarks).any(|x| x == m) {
-                    return Err(format!(
-                    "{what}: {m:?} is not a marker or landmark of {} (markers: {}; landmarks: {})",
-                    s.name,
-                    s.markers.join(", "),
-                    if s.landmarks.is_empty() { "none".to_string() } else { s.landmarks.join(", ") }
-                ));
-                }
-            }
-            if let AnatomicalPoint::Joint(j) = &p {
-                let ok = joints
-                    .iter()
-                    .any(|x| &x.name == j && (x.parent == seg || x.child == seg));
-                if !ok {
-                    let own: Vec<&str> = joints
-                        .iter()
-                        .filter(|x| x.parent == seg || x.child == seg)
-                        .map(|x| x.name.as_str())
-                        .collect();
-                    return Err(format!(
-                        "{what}: joint({j}) is not a joint of {} (its joints: {})",
-                        s.name,
-                        own.join(", ")
-                    ));
-                }
-            }
-            Ok(p)
-        };
+    let point = |what: &str, text: &str| segment_point(what, text, seg, segments, joints);
     let axis = |what: &str, d: &AxisFile| -> Result<AxisDef, String> {
         let ax = match d.axis.trim() {
             "x" => Axis::X,

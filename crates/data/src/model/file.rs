@@ -80,6 +80,10 @@
 //!   sacrum marker, fixes the pelvis's anterior direction and Harrington's pelvic depth): the hip centre by regression
 //!   (`linkfit_core::estimate::regression`), reported with its distance to Step 2's. With
 //!   `centre = "regression"` (default `"fit"`) anatomical frames use it for `joint(NAME)`.
+//! - **`inertia`** (optional): the segment's inertial parameters for inverse dynamics, from a
+//!   table (de Leva 1996 male or female, Dempster/Winter) between two points of the segment, or
+//!   explicit (mass, centre of mass, inertia tensor in the anatomical frame); see
+//!   [`crate::model::inertia`].
 //! - Unknown keys are errors (a misspelt `prior` must not be silently ignored).
 //!
 //! After loading, segments are ordered parents first (`segments[0]` is the root; siblings keep
@@ -122,6 +126,8 @@ pub(crate) struct SegmentFile {
     pub landmarks: Option<Spanned<Vec<String>>>,
     #[serde(default)]
     pub anatomical: Option<Spanned<AnatomicalFile>>,
+    #[serde(default)]
+    pub inertia: Option<Spanned<super::inertia::InertiaFile>>,
 }
 
 /// An `anatomical` table as written.
@@ -321,7 +327,7 @@ pub fn parse_triad_point(s: &str) -> Result<Point, String> {
 }
 
 /// `s` as a TOML basic string, quoted and escaped.
-fn quote(s: &str) -> String {
+pub(crate) fn quote(s: &str) -> String {
     let mut out = String::with_capacity(s.len() + 2);
     out.push('"');
     for c in s.chars() {
@@ -391,6 +397,9 @@ impl Model {
                 out.push_str(&format!("origin = {}\n", quote(&a.origin.to_string())));
                 out.push_str(&format!("first = {}\n", axis(&a.first)));
                 out.push_str(&format!("second = {}\n", axis(&a.second)));
+            }
+            if let Some(i) = &s.inertia {
+                out.push_str(&i.to_toml());
             }
         }
         for j in &self.joints {

@@ -9,10 +9,12 @@
 pub mod check;
 mod error;
 pub mod file;
+pub mod inertia;
 pub mod labels;
 
 pub use error::ModelError;
 pub use file::{from_toml_str, load, load_file};
+pub use inertia::{BsipPart, BsipTable, InertiaDef, MassSpec};
 pub use labels::LabelMap;
 
 /// A named point over a trial's markers, as used in triads and joint priors.
@@ -98,6 +100,8 @@ pub struct Segment {
     pub landmarks: Vec<String>,
     /// The segment's anatomical frame (Step 3), when the model defines one.
     pub anatomical: Option<AnatomicalFrameDef>,
+    /// The segment's inertial parameters for inverse dynamics ([`inertia`]), when declared.
+    pub inertia: Option<InertiaDef>,
 }
 
 /// A named point of an anatomical frame definition: a marker or landmark, a midpoint of

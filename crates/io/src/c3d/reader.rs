@@ -530,6 +530,18 @@ fn force_platforms(params: &Parameters, to_m: f64, n_channels: usize) -> Vec<For
         .and_then(|p| p.dimensions.first().copied())
         .filter(|&d| d > 0)
         .unwrap_or(if n > 0 { channels.len() / n.max(1) } else { 0 });
+    // ZERO: one baseline range (file frame numbers) for every platform.
+    let zero = params
+        .get_ints("FORCE_PLATFORM", "ZERO")
+        .or_else(|| {
+            params
+                .get_floats("FORCE_PLATFORM", "ZERO")
+                .map(|v| v.iter().map(|&x| x as i32).collect())
+        })
+        .and_then(|z| match z[..] {
+            [a, b, ..] if a >= 1 && b >= a => Some([a as u32, b as u32]),
+            _ => None,
+        });
     let cal = g.get("CAL_MATRIX");
     let cal_values = cal.and_then(|p| p.floats_value()).unwrap_or_default();
     let cal_size = cal.map_or(0, |p| {
@@ -566,6 +578,7 @@ fn force_platforms(params: &Parameters, to_m: f64, n_channels: usize) -> Vec<For
                 origin: o,
                 channels: chans,
                 cal_matrix,
+                zero,
             }
         })
         .collect()

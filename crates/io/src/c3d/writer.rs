@@ -350,6 +350,10 @@ fn set_force_platforms(ps: &mut Parameters, trial: &Trial, from_m: f64) {
         origin.extend(p.origin.iter().map(|v| (v * from_m) as f32));
     }
     g.set(Parameter::floats("CORNERS", vec![3, 4, n], corners));
+    if let Some([a, b]) = fps.iter().find_map(|p| p.zero) {
+        let z = |v: u32| v.min(32767) as i16;
+        g.set(Parameter::ints("ZERO", vec![z(a), z(b)]));
+    }
     g.set(Parameter::floats("ORIGIN", vec![3, n], origin));
     let per = fps.iter().map(|p| p.channels.len()).max().unwrap_or(0);
     let mut channels = Vec::with_capacity(per * n);

@@ -91,6 +91,7 @@ mod tests {
                     ]),
                     landmarks: vec![],
                     anatomical: None,
+                    inertia: None,
                 },
                 Segment {
                     name: "thigh".into(),
@@ -99,6 +100,7 @@ mod tests {
                     frame: FrameMethod::Triad([m("GT"), m("LE"), m("ME")]),
                     landmarks: vec![],
                     anatomical: None,
+                    inertia: None,
                 },
                 Segment {
                     name: "shank".into(),
@@ -107,6 +109,7 @@ mod tests {
                     frame: FrameMethod::Triad([m("TT"), m("LM"), m("MM")]),
                     landmarks: vec![],
                     anatomical: None,
+                    inertia: None,
                 },
                 Segment {
                     name: "foot".into(),
@@ -115,6 +118,7 @@ mod tests {
                     frame: FrameMethod::Triad([m("CT"), m("MTP2"), m("MTP5")]),
                     landmarks: vec![],
                     anatomical: None,
+                    inertia: None,
                 },
             ],
             joints: vec![
