@@ -19,7 +19,7 @@ use linkfit_data::trial::Trial;
 use linkfit_io::{c3d::Parameters, Recording};
 
 pub use linkfit_core::Fitted;
-pub use linkfit_data::{AngleSequence, FitRequest};
+pub use linkfit_data::{AngleSequence, DynamicsRequest, FitRequest, MomentFrame, PlateAssignment};
 
 /// A fitted trial ([`Fitted`], which it dereferences to) with what is particular to its file's
 /// format: the C3D parameter section, which `fit.c3d` preserves.

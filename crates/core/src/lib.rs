@@ -4,10 +4,12 @@
 //! file. [`condition`] fills gaps and filters a [`Trial`](linkfit_data::Trial); [`estimate`]
 //! carries out the paper's method (Step 1 tentative frames, Step 2 joint vectors, the connected
 //! chain, v-markers, Step 3 anatomical frames and joint angles); [`skin`] measures how marker
-//! slip moves the posture; [`simulate`] makes trials with known answers. [`Fitted`] bundles a
+//! slip moves the posture; [`dynamics`] computes joint forces, moments and powers from the
+//! fitted chain and the ground reactions; [`simulate`] makes trials with known answers. [`Fitted`] bundles a
 //! fitted trial for the products layer.
 
 pub mod condition;
+pub mod dynamics;
 pub mod estimate;
 mod fitted;
 pub mod simulate;

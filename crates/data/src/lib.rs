@@ -9,6 +9,7 @@
 //!
 //! This crate does no I/O except reading model and label-map files, and knows no trial format.
 
+pub mod loads;
 pub mod model;
 pub mod request;
 pub mod trial;

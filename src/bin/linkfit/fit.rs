@@ -85,6 +85,9 @@ pub struct Args {
     /// Signal conditioning: --fill-gaps, --lowpass.
     #[command(flatten)]
     pub conditioning: crate::condition_args::ConditionArgs,
+    /// Inverse dynamics: --dynamics, --mass, --grf, --grf-setup, --plate, --moments-in.
+    #[command(flatten)]
+    pub dynamics: crate::dynamics_args::DynamicsArgs,
     /// Also write `OUT/report.html`, the self-contained HTML report.
     #[arg(long)]
     pub report: bool,
@@ -116,6 +119,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(m) = args.map.as_ref() {
         all_inputs.push(m.clone());
     }
+    all_inputs.extend(args.dynamics.inputs());
     batch::prepare_output(&args.out, &all_inputs, args.force)?;
     let static_trial = args
         .static_trial
@@ -190,6 +194,7 @@ fn request(args: &Args, trial: &Path) -> FitRequest {
         cluster_tolerance_m: args.cluster_tolerance_mm.map(|mm| mm * 1e-3),
         fill_gaps: args.conditioning.fill_gaps,
         lowpass_hz: args.conditioning.lowpass,
+        dynamics: args.dynamics.request(),
     }
 }
 

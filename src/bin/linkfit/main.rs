@@ -7,6 +7,7 @@ use clap::{Parser, Subcommand};
 mod condition_args;
 mod convert;
 mod demo;
+mod dynamics_args;
 mod export;
 mod fit;
 mod inspect;

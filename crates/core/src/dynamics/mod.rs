@@ -1,0 +1,740 @@
+//! Inverse dynamics: joint forces, moments and powers from the fitted chain and the ground
+//! reactions — what the paper's posture estimation exists for ("joint torques during human
+//! motion can then be calculated by the inverse dynamics method using equations of motion of the
+//! multi-rigid link model").
+//!
+//! The stages, each a plain function of plain data:
+//!
+//! 1. [`plates`]: a trial's force platforms (C3D types 1–4) → ground reaction force, moment,
+//!    centre of pressure and free moment in the lab, at the point rate, low-passed like the
+//!    markers; [`ground`] puts them, or an OpenSim external-loads pair, in one form;
+//! 2. [`assign`]: which foot each contact belongs to (automatic, with flags, or by hand);
+//! 3. [`inertia`]: each segment's mass, centre of mass and inertia tensor (de Leva 1996,
+//!    Dempster/Winter, or explicit values), from the body mass — given, never guessed;
+//! 4. [`motion`]: centre-of-mass acceleration, angular velocity (`Ȧ Aᵀ`) and acceleration of
+//!    every segment from its fitted poses, by a differentiator whose error is stated;
+//! 5. [`newton_euler`]: from the feet up the model's tree, the force and moment each proximal
+//!    segment exerts on its distal one (the internal, net muscle moment on the distal segment);
+//! 6. here: the loads resolved in the frame asked for, the clinical moment columns (positive in
+//!    the direction that increases the angle of the same name, so a knee extensor moment is
+//!    negative), joint power `M · (ω_distal − ω_proximal)`, and normalisations.
+//!
+//! [`inverse_dynamics`] chains 2–6 for a fitted trial.
+//!
+//! # Joint coordinate system
+//! The Euler angles of a joint rotate about three axes: for x-y-z, the proximal segment's x
+//! (ab/adduction), the floating axis (rotation) and the distal segment's z (flexion); for ISB
+//! z-x-y, the proximal z (flexion), the floating x (ab/adduction) and the distal y (rotation).
+//! The relative angular velocity is `ω_rel = φ̇ e₁ + θ̇ e₂ + ψ̇ e₃`, so the moment's projections
+//! `M · eᵢ` are exactly the generalised forces of the three angles: `P = M · ω_rel = Σ (M · eᵢ)
+//! q̇ᵢ` (OpenSim's coordinate moments are of this kind). The `jcs` columns are these
+//! projections (x: the ab/adduction axis, y: the rotation axis, z: the flexion axis), and the
+//! clinical columns are them with the angles' clinical signs (flexion; adduction and internal
+//! rotation mirrored on the left).
+
+pub mod assign;
+pub mod ground;
+pub mod inertia;
+pub mod motion;
+pub mod newton_euler;
+pub mod plates;
+
+use nalgebra::{Matrix3, Vector3};
+
+pub use assign::{assign_contacts, AssignOptions, Contact, Decision};
+pub use ground::{GroundReaction, ReactionSource};
+pub use inertia::SegmentInertia;
+pub use motion::{segment_states, BodyState};
+pub use newton_euler::{Body, JointLoad, Wrench};
+pub use plates::{plate_loads, PlateError, PlateLoads, PlateOptions};
+
+use crate::condition::Butterworth;
+use crate::estimate::{Fit, Kinematics, Pose, Sequence};
+use linkfit_data::loads::ExternalLoads;
+use linkfit_data::model::{AnatomicalPoint, JointKind, Model, Side};
+use linkfit_data::trial::Trial;
+use linkfit_data::{MomentFrame, PlateAssignment};
+
+/// Standard gravity (m/s²).
+pub const G: f64 = 9.80665;
+
+/// Options of [`inverse_dynamics`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct DynamicsOptions {
+    /// Body mass (kg).
+    pub body_mass_kg: f64,
+    /// Where the body mass came from (`--mass`, `PROCESSING:Bodymass`…), for the record.
+    pub mass_source: String,
+    /// The frame of [`JointDynamics::force`] and [`JointDynamics::moment`].
+    pub moments_in: MomentFrame,
+    /// The Euler sequence of the joint angles (it fixes the joint coordinate system).
+    pub sequence: Sequence,
+    /// Manual assignments of plates (1-based) to feet.
+    pub plates: Vec<PlateAssignment>,
+    /// Automatic assignment.
+    pub assign: AssignOptions,
+    /// Gravity (m/s², lab); `None`: `−G` along the lab axis nearest the ground reactions'
+    /// upward direction.
+    pub gravity: Option<Vector3<f64>>,
+}
+
+impl Default for DynamicsOptions {
+    fn default() -> Self {
+        DynamicsOptions {
+            body_mass_kg: 0.0,
+            mass_source: String::new(),
+            moments_in: MomentFrame::Proximal,
+            sequence: Sequence::Xyz,
+            plates: Vec::new(),
+            assign: AssignOptions::default(),
+            gravity: None,
+        }
+    }
+}
+
+/// Why inverse dynamics could not run. Each names the trial, and the plate, segment, joint or
+/// file concerned, and says what to do.
+#[derive(Debug, thiserror::Error)]
+pub enum DynamicsError {
+    /// A force platform cannot be decoded.
+    #[error(transparent)]
+    Plate(#[from] PlateError),
+    /// A non-root segment declares no inertial parameters.
+    #[error("model {model}: segment {segment} declares no inertial parameters, which inverse dynamics needs for every segment below the root (add a [segment.inertia] table: table = \"de-leva-male\", from = ..., to = ...)")]
+    NoInertia {
+        /// The model.
+        model: String,
+        /// The segment.
+        segment: String,
+    },
+    /// A segment's inertial parameters cannot be computed on this trial.
+    #[error("{source_name}: segment {segment}: {what}")]
+    Inertia {
+        /// The trial.
+        source_name: String,
+        /// The segment.
+        segment: String,
+        /// What is wrong.
+        what: String,
+    },
+    /// A `--plate N=SIDE` that names no plate or no foot.
+    #[error("{source_name}: --plate {plate}={to}: {what}")]
+    PlateAssignment {
+        /// The trial.
+        source_name: String,
+        /// The plate, 1-based.
+        plate: usize,
+        /// What it was given to.
+        to: String,
+        /// What is wrong.
+        what: String,
+    },
+    /// The body mass is not a mass.
+    #[error("{source_name}: body mass {mass_kg} kg ({from}) is not a body mass: give --mass KG")]
+    Mass {
+        /// The trial.
+        source_name: String,
+        /// The value.
+        mass_kg: f64,
+        /// Where it came from.
+        from: String,
+    },
+    /// An external-loads file's times do not cover the trial, or it is inconsistent.
+    #[error("{file}: {what}")]
+    Loads {
+        /// The file.
+        file: String,
+        /// What is wrong.
+        what: String,
+    },
+    /// The fit or kinematics do not belong to the model.
+    #[error("{source_name}: {what}")]
+    Mismatch {
+        /// The trial.
+        source_name: String,
+        /// What does not match.
+        what: String,
+    },
+}
+
+fn source_name(trial: &Trial) -> String {
+    if trial.source.is_empty() {
+        "<in-memory trial>".into()
+    } else {
+        trial.source.clone()
+    }
+}
+
+/// The ground reactions of every force platform of `trial` except those in `ignore` (0-based),
+/// decoded as [`plates::plate_loads`] says.
+pub fn plate_reactions(
+    trial: &Trial,
+    opts: &PlateOptions,
+    ignore: &[usize],
+) -> Result<Vec<GroundReaction>, PlateError> {
+    (0..trial.force_platforms.len())
+        .filter(|i| !ignore.contains(i))
+        .map(|i| plate_loads(trial, i, opts).map(GroundReaction::from_plate))
+        .collect()
+}
+
+/// The ground reactions of an external-loads pair, at the trial's frames (frame `t` at the
+/// recording's time `(first_frame − 1 + t) / rate`), averaged over each frame's interval and
+/// low-passed like the markers. The vertical is the lab axis nearest the mean force's
+/// direction. Error: forces whose times do not cover the trial's (to within one sample).
+pub fn external_reactions(
+    loads: &ExternalLoads,
+    trial: &Trial,
+    threshold_n: f64,
+    lowpass: Option<&Butterworth>,
+) -> Result<Vec<GroundReaction>, DynamicsError> {
+    let rate = trial.point_rate_hz;
+    let t0 = (trial.first_frame.max(1) - 1) as f64 / rate;
+    let n = trial.n_frames();
+    let t_last = t0 + n.saturating_sub(1) as f64 / rate;
+    let err = |what: String| DynamicsError::Loads {
+        file: loads.source.clone(),
+        what,
+    };
+    let mut sum = Vector3::zeros();
+    for f in &loads.forces {
+        let (Some(&a), Some(&b)) = (f.time_s.first(), f.time_s.last()) else {
+            return Err(err(format!("force {} has no samples", f.name)));
+        };
+        let dt = if f.time_s.len() > 1 {
+            (b - a) / (f.time_s.len() - 1) as f64
+        } else {
+            0.0
+        };
+        if a > t0 + dt + 1e-9 || b < t_last - dt - 1e-9 {
+            return Err(err(format!(
+                "force {}'s times {a:.4}-{b:.4} s do not cover the trial's {t0:.4}-{t_last:.4} s ({} frames at {rate} Hz from frame {}); export the ground reactions over the whole trial, or cut the trial to them",
+                f.name, n, trial.first_frame
+            )));
+        }
+        for x in &f.force {
+            sum += Vector3::from(*x);
+        }
+    }
+    if sum.norm() == 0.0 {
+        return Err(err("its forces are zero throughout: no ground reaction".into()));
+    }
+    let up = nearest_axis(&sum);
+    Ok(loads
+        .forces
+        .iter()
+        .map(|f| GroundReaction::from_external(f, n, rate, t0, up, threshold_n, lowpass))
+        .collect())
+}
+
+/// The signed lab axis nearest the direction of `v`.
+pub fn nearest_axis(v: &Vector3<f64>) -> Vector3<f64> {
+    let k = v.iamax();
+    let mut a = Vector3::zeros();
+    a[k] = v[k].signum();
+    a
+}
+
+/// Inverse-dynamics results of one joint over a trial.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointDynamics {
+    /// Joint name.
+    pub name: String,
+    /// Parent (proximal) segment index.
+    pub parent: usize,
+    /// Child (distal) segment index.
+    pub child: usize,
+    /// The joint's kind, when the model names one (then [`JointDynamics::clinical`] holds).
+    pub kind: Option<JointKind>,
+    /// Body side.
+    pub side: Side,
+    /// The load on the distal segment in the lab frame (N, N·m about the joint centre).
+    pub lab: Vec<Option<JointLoad>>,
+    /// Joint reaction force (N) in the frame of [`Dynamics::moments_in`].
+    pub force: Vec<Option<Vector3<f64>>>,
+    /// Net joint moment (N·m) in the frame of [`Dynamics::moments_in`].
+    pub moment: Vec<Option<Vector3<f64>>>,
+    /// Joint power `M · (ω_distal − ω_proximal)` (W).
+    pub power: Vec<Option<f64>>,
+    /// Clinical moments (N·m): `[flexion, adduction, internal rotation]` (ankle:
+    /// dorsiflexion, inversion, internal rotation), each positive in the direction that
+    /// increases the angle of that name; empty without a kind.
+    pub clinical: Vec<Option<[f64; 3]>>,
+    /// Thigh plus shank length (m) of the joint's leg, from Step 2, for the normalisation by
+    /// mass × leg length; `None` when the model does not say (no hip and knee of this side).
+    pub leg_length_m: Option<f64>,
+}
+
+/// Inverse dynamics of a fitted trial: see the module documentation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Dynamics {
+    /// Body mass (kg).
+    pub body_mass_kg: f64,
+    /// Where it came from.
+    pub mass_source: String,
+    /// Gravity used (m/s², lab).
+    pub gravity: Vector3<f64>,
+    /// The frame of the joint force and moment columns.
+    pub moments_in: MomentFrame,
+    /// The Euler sequence of the joint coordinate system.
+    pub sequence: Sequence,
+    /// Per segment, its inertial parameters (`None` for a root without a declaration).
+    pub inertia: Vec<Option<SegmentInertia>>,
+    /// Per segment, its states per frame (lab).
+    pub states: Vec<Vec<Option<BodyState>>>,
+    /// The ground reactions.
+    pub reactions: Vec<GroundReaction>,
+    /// Every contact and what became of it.
+    pub contacts: Vec<Contact>,
+    /// Per joint, in the model's order.
+    pub joints: Vec<JointDynamics>,
+    /// What the user should know: excluded contacts, the weighing, …
+    pub warnings: Vec<String>,
+    /// The body weighed by the plates over a complete step or a still stance:
+    /// `(first frame, last frame, mass kg)`, when the trial has one.
+    pub weighed: Option<(usize, usize, f64)>,
+}
+
+/// The anatomical pose of segment `s` in frame `t` (the frame the kinematics describe).
+fn pose_at(kin: &Kinematics, s: usize, t: usize) -> Option<Pose> {
+    kin.segments.get(s)?.poses.poses.get(t).copied().flatten()
+}
+
+/// Mean position of a point in segment `s`'s frame over the frames where both exist.
+fn mean_local(
+    trial: &Trial,
+    model: &Model,
+    fit: &Fit,
+    kin: &Kinematics,
+    s: usize,
+    p: &AnatomicalPoint,
+) -> Result<Vector3<f64>, String> {
+    let n = trial.n_frames();
+    let global = |t: usize| -> Option<Vector3<f64>> {
+        match p {
+            AnatomicalPoint::Joint(j) => {
+                let ji = model.joint_index(j)?;
+                fit.joints.get(ji)?.centres.get(t).copied().flatten()
+            }
+            AnatomicalPoint::Marker(m) => {
+                let i = trial.markers.index_of(m)?;
+                trial.markers.get(t, i)
+            }
+            AnatomicalPoint::Mid(ms) => {
+                let mut sum = Vector3::zeros();
+                for m in ms {
+                    sum += trial.markers.get(t, trial.markers.index_of(m)?)?;
+                }
+                Some(sum / ms.len() as f64)
+            }
+        }
+    };
+    let mut sum = Vector3::zeros();
+    let mut k = 0usize;
+    for t in 0..n {
+        if let (Some(pose), Some(g)) = (pose_at(kin, s, t), global(t)) {
+            sum += pose.local(&g);
+            k += 1;
+        }
+    }
+    if k == 0 {
+        return Err(match p.markers().iter().find(|m| trial.markers.index_of(m).is_none()) {
+            Some(m) => format!("marker {m} is not in the trial"),
+            None => "it never exists together with the segment's pose".into(),
+        });
+    }
+    Ok(sum / k as f64)
+}
+
+/// The JCS axes (lab) `[x: ab/adduction, y: rotation, z: flexion]` of a joint whose proximal
+/// and distal postures are `ap`, `ac`.
+pub fn jcs_axes(ap: &Matrix3<f64>, ac: &Matrix3<f64>, seq: Sequence) -> [Vector3<f64>; 3] {
+    match seq {
+        Sequence::Xyz => {
+            let e1 = ap.column(0).into_owned();
+            let e3 = ac.column(2).into_owned();
+            let e2 = e3.cross(&e1);
+            let e2 = if e2.norm() > 1e-12 { e2.normalize() } else { e2 };
+            [e1, e2, e3]
+        }
+        Sequence::Zxy => {
+            let e1 = ap.column(2).into_owned();
+            let e3 = ac.column(1).into_owned();
+            let e2 = e3.cross(&e1);
+            let e2 = if e2.norm() > 1e-12 { e2.normalize() } else { e2 };
+            [e2, e3, e1]
+        }
+    }
+}
+
+/// The clinical moments `[flexion, adduction, internal rotation]` of a joint from its JCS
+/// projections `[x, y, z]` (see the module documentation).
+pub fn clinical_moments(kind: JointKind, side: Side, jcs: &Vector3<f64>) -> [f64; 3] {
+    let f = if kind == JointKind::Knee { -jcs.z } else { jcs.z };
+    let m = match side {
+        Side::Right => 1.0,
+        Side::Left => -1.0,
+    };
+    [f, m * jcs.x, m * jcs.y]
+}
+
+/// Inverse dynamics of a fitted trial. `kin` gives the segments' (anatomical) frames, in which
+/// the model's inertial parameters are expressed; `reactions` the ground reactions at the
+/// trial's frames (from [`plate_reactions`] or [`external_reactions`]).
+pub fn inverse_dynamics(
+    trial: &Trial,
+    model: &Model,
+    fit: &Fit,
+    kin: &Kinematics,
+    reactions: Vec<GroundReaction>,
+    opts: &DynamicsOptions,
+) -> Result<Dynamics, DynamicsError> {
+    let source = source_name(trial);
+    let n = trial.n_frames();
+    if fit.segments.len() != model.segments.len()
+        || kin.segments.len() != model.segments.len()
+        || fit.joints.len() != model.joints.len()
+        || fit.n_frames != n
+    {
+        return Err(DynamicsError::Mismatch {
+            source_name: source,
+            what: format!("the fit ({}) is not of model {} on this trial", fit.model, model.name),
+        });
+    }
+    let m_body = opts.body_mass_kg;
+    if !(m_body.is_finite() && m_body > 1.0 && m_body < 700.0) {
+        return Err(DynamicsError::Mass {
+            source_name: source,
+            mass_kg: m_body,
+            from: opts.mass_source.clone(),
+        });
+    }
+    let mut warnings = Vec::new();
+
+    // Inertial parameters.
+    let mut inertia = Vec::with_capacity(model.segments.len());
+    for (s, seg) in model.segments.iter().enumerate() {
+        match &seg.inertia {
+            None if seg.parent.is_some() => {
+                return Err(DynamicsError::NoInertia {
+                    model: model.name.clone(),
+                    segment: seg.name.clone(),
+                })
+            }
+            None => inertia.push(None),
+            Some(def) => {
+                let local = |p: &AnatomicalPoint| mean_local(trial, model, fit, kin, s, p);
+                let si = inertia::segment_inertia(&seg.name, def, m_body, &local).map_err(
+                    |what| DynamicsError::Inertia {
+                        source_name: source.clone(),
+                        segment: seg.name.clone(),
+                        what,
+                    },
+                )?;
+                inertia.push(Some(si));
+            }
+        }
+    }
+    let declared: f64 = inertia.iter().flatten().map(|i| i.mass_kg).sum();
+    if declared > m_body {
+        warnings.push(format!(
+            "the model's segments weigh {declared:.1} kg, more than the body's {m_body:.1} kg: check the inertial parameters"
+        ));
+    }
+
+    // States.
+    let states: Vec<Vec<Option<BodyState>>> = (0..model.segments.len())
+        .map(|s| {
+            let com = inertia[s].as_ref().map_or(Vector3::zeros(), |i| i.com());
+            let poses: Vec<Option<Pose>> = (0..n).map(|t| pose_at(kin, s, t)).collect();
+            segment_states(&poses, &com, trial.point_rate_hz)
+        })
+        .collect();
+
+    // Contacts.
+    let mut manual: Vec<(usize, Option<usize>)> = Vec::new();
+    for a in &opts.plates {
+        let ri = reactions.iter().position(|r| {
+            matches!(r.source, ReactionSource::Plate { index, .. } if index + 1 == a.plate)
+        });
+        let bad = |what: String| DynamicsError::PlateAssignment {
+            source_name: source.clone(),
+            plate: a.plate,
+            to: a.to.clone(),
+            what,
+        };
+        if a.to == "none" {
+            if let Some(ri) = ri {
+                manual.push((ri, None));
+            }
+            continue;
+        }
+        let Some(ri) = ri else {
+            return Err(bad(format!(
+                "the trial has {} force platforms",
+                trial.force_platforms.len()
+            )));
+        };
+        let Some(seg) = assign::resolve_foot(model, &a.to) else {
+            let names: Vec<&str> = model.segments.iter().map(|s| s.name.as_str()).collect();
+            return Err(bad(format!(
+                "no foot of the model is {:?} (say right, left, none, or a segment: {})",
+                a.to,
+                names.join(", ")
+            )));
+        };
+        manual.push((ri, Some(seg)));
+    }
+    let contacts = assign_contacts(model, trial, &reactions, &manual, &opts.assign);
+    let mut external: Vec<Vec<Option<Wrench>>> =
+        vec![vec![Some(Wrench::zero()); n]; model.segments.len()];
+    for c in &contacts {
+        let r = &reactions[c.reaction];
+        if let Some(s) = c.segment {
+            for t in c.first..=c.last {
+                if let Some(w) = external[s][t].as_mut() {
+                    *w += Wrench {
+                        force: r.force[t],
+                        moment: r.moment[t],
+                    };
+                }
+            }
+        }
+        if let Decision::Excluded { reason, feet } = &c.decision {
+            for &f in feet {
+                for t in c.first..=c.last {
+                    external[f][t] = None;
+                }
+            }
+            warnings.push(format!(
+                "{} contact in frames {}-{} excluded: {reason}{}",
+                r.name,
+                c.first,
+                c.last,
+                if feet.is_empty() {
+                    String::new()
+                } else {
+                    format!(
+                        "; the joint moments of {} are missing there",
+                        feet.iter()
+                            .map(|&f| model.segments[f].name.as_str())
+                            .collect::<Vec<_>>()
+                            .join(" and ")
+                    )
+                }
+            ));
+        }
+    }
+
+    // Gravity.
+    let gravity = match opts.gravity {
+        Some(g) => g,
+        None => {
+            let mut up = Vector3::zeros();
+            for r in &reactions {
+                up += r.up;
+            }
+            if up.norm() == 0.0 {
+                // No ground reaction: the root segment's mean proximal (y) axis.
+                for t in 0..n {
+                    if let Some(p) = pose_at(kin, 0, t) {
+                        up += p.rotation.column(1);
+                    }
+                }
+                warnings.push(
+                    "no ground reaction: the vertical is taken from the root segment's y axis"
+                        .into(),
+                );
+            }
+            if up.norm() == 0.0 {
+                up = Vector3::z();
+            }
+            -nearest_axis(&up) * G
+        }
+    };
+
+    // Newton–Euler.
+    let bodies: Vec<Body> = (0..model.segments.len())
+        .map(|s| Body {
+            proximal_joint: model.joint_to_parent(s),
+            mass_kg: inertia[s].as_ref().map_or(0.0, |i| i.mass_kg),
+            inertia_local: inertia[s].as_ref().map_or(Matrix3::zeros(), |i| i.tensor()),
+        })
+        .collect();
+    let joint_parent: Vec<usize> = model.joints.iter().map(|j| j.parent).collect();
+    let centres: Vec<Vec<Option<Vector3<f64>>>> =
+        fit.joints.iter().map(|j| j.centres.clone()).collect();
+    let loads = newton_euler::joint_loads(
+        &newton_euler::Inputs {
+            bodies: &bodies,
+            joint_parent: &joint_parent,
+            states: &states,
+            centres: &centres,
+            external: &external,
+            gravity,
+        },
+        n,
+    );
+
+    // Resolution, clinical columns, power.
+    let joints = model
+        .joints
+        .iter()
+        .enumerate()
+        .map(|(ji, j)| {
+            let mut force = Vec::with_capacity(n);
+            let mut moment = Vec::with_capacity(n);
+            let mut power = Vec::with_capacity(n);
+            let mut clinical = Vec::with_capacity(n);
+            for t in 0..n {
+                let (sp, sc) = (states[j.parent][t], states[j.child][t]);
+                match (loads[ji][t], sp, sc) {
+                    (Some(l), Some(p), Some(c)) => {
+                        let axes = jcs_axes(&p.rotation, &c.rotation, opts.sequence);
+                        let proj = |v: &Vector3<f64>| {
+                            Vector3::new(v.dot(&axes[0]), v.dot(&axes[1]), v.dot(&axes[2]))
+                        };
+                        let (f, m) = match opts.moments_in {
+                            MomentFrame::Lab => (l.force, l.moment),
+                            MomentFrame::Proximal => {
+                                (p.rotation.tr_mul(&l.force), p.rotation.tr_mul(&l.moment))
+                            }
+                            MomentFrame::Distal => {
+                                (c.rotation.tr_mul(&l.force), c.rotation.tr_mul(&l.moment))
+                            }
+                            MomentFrame::Jcs => (proj(&l.force), proj(&l.moment)),
+                        };
+                        force.push(Some(f));
+                        moment.push(Some(m));
+                        power.push(Some(l.moment.dot(&(c.omega - p.omega))));
+                        clinical.push(j.kind.map(|k| clinical_moments(k, j.side, &proj(&l.moment))));
+                    }
+                    _ => {
+                        force.push(None);
+                        moment.push(None);
+                        power.push(None);
+                        clinical.push(None);
+                    }
+                }
+            }
+            JointDynamics {
+                name: j.name.clone(),
+                parent: j.parent,
+                child: j.child,
+                kind: j.kind,
+                side: j.side,
+                lab: loads[ji].clone(),
+                force,
+                moment,
+                power,
+                clinical,
+                leg_length_m: leg_length(model, fit, j.side),
+            }
+        })
+        .collect();
+
+    let weighed = weigh(&reactions, &contacts, model, trial.point_rate_hz, gravity.norm());
+    match weighed {
+        Some((a, b, m)) if ((m - m_body) / m_body).abs() > 0.10 => warnings.push(format!(
+            "the body mass {m_body:.1} kg ({}) disagrees by {:.0} % with what the plates weigh over frames {a}-{b}: {m:.1} kg (mean vertical force / g); check the mass",
+            opts.mass_source,
+            (m - m_body) / m_body * 100.0
+        )),
+        _ => {}
+    }
+
+    Ok(Dynamics {
+        body_mass_kg: m_body,
+        mass_source: opts.mass_source.clone(),
+        gravity,
+        moments_in: opts.moments_in,
+        sequence: opts.sequence,
+        inertia,
+        states,
+        reactions,
+        contacts,
+        joints,
+        warnings,
+        weighed,
+    })
+}
+
+/// The thigh plus shank length (m) of the leg of `side`: the segment lengths (Step 2) of the
+/// children of its hip and knee joints.
+fn leg_length(model: &Model, fit: &Fit, side: Side) -> Option<f64> {
+    let of = |k: JointKind| {
+        model
+            .joints
+            .iter()
+            .find(|j| j.kind == Some(k) && j.side == side)
+            .and_then(|j| fit.segments.get(j.child)?.length_m)
+    };
+    Some(of(JointKind::Hip)? + of(JointKind::Knee)?)
+}
+
+/// The body weighed by the ground reactions: over a still stance (every foot on a used contact
+/// for at least a second: the mean of the summed vertical force), or else over a complete step
+/// — from a foot's contact start to the next contact start of another foot, the first foot's
+/// contact covering the whole step and the other foot's previous contact measured too (the mean
+/// summed vertical force of a periodic gait over a step is the weight). `(first, last, kg)`.
+fn weigh(
+    reactions: &[GroundReaction],
+    contacts: &[Contact],
+    model: &Model,
+    rate_hz: f64,
+    g: f64,
+) -> Option<(usize, usize, f64)> {
+    let used: Vec<&Contact> = contacts.iter().filter(|c| c.segment.is_some()).collect();
+    let total = |a: usize, b: usize| -> f64 {
+        let mut s = 0.0;
+        for c in &used {
+            for t in a.max(c.first)..=b.min(c.last) {
+                s += reactions[c.reaction].vertical(t);
+            }
+        }
+        s / ((b - a + 1) as f64 * g)
+    };
+    let feet = assign::feet(model);
+    // Still stance: the intersection of one contact per foot.
+    if feet.len() >= 2 {
+        let mut a = 0usize;
+        let mut b = usize::MAX;
+        let mut all = true;
+        for f in &feet {
+            match used
+                .iter()
+                .filter(|c| c.segment == Some(*f))
+                .max_by_key(|c| c.last - c.first)
+            {
+                Some(c) => {
+                    a = a.max(c.first);
+                    b = b.min(c.last);
+                }
+                None => all = false,
+            }
+        }
+        if all && b > a && (b - a) as f64 >= rate_hz {
+            return Some((a, b, total(a, b)));
+        }
+    }
+    // A complete step.
+    let mut starts: Vec<&&Contact> = used.iter().collect();
+    starts.sort_by_key(|c| c.first);
+    for w in starts.windows(2) {
+        let (c1, c2) = (w[0], w[1]);
+        if c1.segment == c2.segment || c1.last < c2.first {
+            continue;
+        }
+        let prev = used
+            .iter()
+            .filter(|c| c.segment == c2.segment && c.last < c2.first)
+            .max_by_key(|c| c.last);
+        match prev {
+            Some(p) if p.first <= c1.first && p.last >= c1.first => {
+                return Some((c1.first, c2.first - 1, total(c1.first, c2.first - 1)));
+            }
+            _ => {}
+        }
+    }
+    None
+}
