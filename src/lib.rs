@@ -16,7 +16,8 @@
 //! vectors by least squares (Step 2, the paper's Eq. 3), connects the chain (Eq. 4–6), and
 //! validates it with virtual markers (Eq. 8); [`estimate::anatomical_kinematics`] expresses it
 //! in anatomical frames with clinical joint angles (Step 3). [`skin`] measures how marker slip
-//! moves the posture (the paper's Sec. III-B). [`output`] writes the results, [`report`] draws
+//! moves the posture (the paper's Sec. III-B). [`dynamics`] computes joint forces, moments and
+//! powers by inverse dynamics from the fitted chain and the force platforms. [`output`] writes the results, [`report`] draws
 //! them, [`export`] hands them to OpenSim, C3D readers and animation tools; [`pipeline`] chains
 //! the stages for one trial and [`batch`] for many; [`simulate`] makes trials with known answers.
 //!
@@ -27,7 +28,7 @@
 //!
 //! 1. `linkfit-data`: [`trial`], [`model`], [`request`] — plain types;
 //! 2. `linkfit-io`: [`io`] — C3D, TRC and CSV readers and writers;
-//! 3. `linkfit-core`: [`condition`], [`estimate`], [`skin`], [`simulate`] — no I/O;
+//! 3. `linkfit-core`: [`condition`], [`estimate`], [`dynamics`], [`skin`], [`simulate`] — no I/O;
 //! 4. `linkfit-products`: [`output`], [`export`], [`report`], [`inspect`];
 //! 5. `linkfit-app`: [`pipeline`], [`batch`];
 //! 6. front ends: the `linkfit` command line (feature `cli`, on by default), Python.
@@ -50,8 +51,8 @@
 //! ```
 
 pub use linkfit_app::{batch, pipeline};
-pub use linkfit_core::{condition, estimate, simulate, Fitted};
-pub use linkfit_data::{model, request, trial};
+pub use linkfit_core::{condition, dynamics, estimate, simulate, Fitted};
+pub use linkfit_data::{loads, model, request, trial};
 pub use linkfit_io as io;
 pub use linkfit_products::{export, inspect, output, report};
 

@@ -6,4 +6,5 @@
 //! these.
 
 pub mod batch;
+pub mod dynamics;
 pub mod pipeline;

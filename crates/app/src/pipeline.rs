@@ -65,6 +65,9 @@ pub enum PipelineError {
     /// Step 3.
     #[error(transparent)]
     Anatomy(#[from] AnatomyError),
+    /// Inverse dynamics.
+    #[error(transparent)]
+    Dynamics(#[from] linkfit_core::dynamics::DynamicsError),
 }
 
 /// Reads the trial `path` and names it as its source, with messages that say what to do: a
@@ -114,7 +117,14 @@ pub fn run(req: &FitRequest) -> Result<FittedTrial, PipelineError> {
         .as_deref()
         .map(|s| read_named(Path::new(s)))
         .transpose()?;
-    let fitted = run_trial(req, model, map.as_ref(), rec.trial, static_trial)?;
+    let fitted = run_trial_with(
+        req,
+        model,
+        map.as_ref(),
+        rec.trial,
+        static_trial,
+        rec.c3d.as_ref(),
+    )?;
     Ok(FittedTrial {
         fitted,
         c3d_parameters: rec.c3d,
@@ -127,8 +137,21 @@ pub fn run_trial(
     req: &FitRequest,
     model: Model,
     map: Option<&LabelMap>,
+    trial: Trial,
+    static_trial: Option<Trial>,
+) -> Result<Fitted, PipelineError> {
+    run_trial_with(req, model, map, trial, static_trial, None)
+}
+
+/// [`run_trial`], with the trial file's C3D parameter section (where inverse dynamics looks for
+/// the body mass when the request gives none).
+pub fn run_trial_with(
+    req: &FitRequest,
+    model: Model,
+    map: Option<&LabelMap>,
     mut trial: Trial,
     static_trial: Option<Trial>,
+    c3d: Option<&Parameters>,
 ) -> Result<Fitted, PipelineError> {
     let mut notes = Vec::new();
     linkfit_data::model::labels::apply(&mut trial, &model, map)?;
@@ -202,6 +225,32 @@ pub fn run_trial(
     } else {
         None
     };
+    let dynamics = match &req.dynamics {
+        Some(d) => {
+            // Inertial parameters live in the anatomical frames; a model without them uses
+            // its link frames.
+            let link_kin;
+            let kin = match &kinematics {
+                Some(k) => k,
+                None => {
+                    let opts = AnatomyOptions {
+                        tentative: true,
+                        ..AnatomyOptions::default()
+                    };
+                    link_kin =
+                        linkfit_core::estimate::anatomical_kinematics(&trial, &model, &fit, &opts)?;
+                    &link_kin
+                }
+            };
+            let dy =
+                crate::dynamics::run_dynamics(req, d, &trial, &model, &fit, kin, c3d)?;
+            for w in &dy.warnings {
+                notes.push(format!("dynamics: {w}"));
+            }
+            Some(dy)
+        }
+        None => None,
+    };
     Ok(Fitted {
         request: req.clone(),
         trial,
@@ -210,6 +259,7 @@ pub fn run_trial(
         kinematics,
         conditioning,
         notes,
+        dynamics,
     })
 }
 

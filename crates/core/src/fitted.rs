@@ -4,6 +4,7 @@
 use linkfit_data::{FitRequest, Model, Trial};
 
 use crate::condition::ConditionReport;
+use crate::dynamics::Dynamics;
 use crate::estimate::{Fit, Kinematics};
 
 /// A fitted trial and what the stages said on the way.
@@ -24,4 +25,6 @@ pub struct Fitted {
     pub conditioning: ConditionReport,
     /// Lines for the user: what calibration reconstructed, regression distances.
     pub notes: Vec<String>,
+    /// Inverse dynamics, when the request asks for it.
+    pub dynamics: Option<Dynamics>,
 }

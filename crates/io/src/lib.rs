@@ -11,6 +11,7 @@
 pub mod atomic;
 pub mod c3d;
 pub mod csv;
+pub mod grf;
 pub mod trc;
 
 use std::path::{Path, PathBuf};

@@ -142,7 +142,14 @@ fn run_single(
 ) -> anyhow::Result<()> {
     let rec = linkfit::pipeline::read_recording(trial_path)?;
     let req = request(args, trial_path);
-    let fitted = linkfit::pipeline::run_trial(&req, model, map.as_ref(), rec.trial, static_trial)?;
+    let fitted = linkfit::pipeline::run_trial_with(
+        &req,
+        model,
+        map.as_ref(),
+        rec.trial,
+        static_trial,
+        rec.c3d.as_ref(),
+    )?;
     let fitted = linkfit::pipeline::FittedTrial {
         fitted,
         c3d_parameters: rec.c3d,

@@ -139,6 +139,14 @@ pub enum DynamicsError {
         /// Where it came from.
         from: String,
     },
+    /// No body mass was given and the trial's file names none.
+    #[error("{source_name}: inverse dynamics needs the body mass, and none was given: add --mass KG ({why})")]
+    NoMass {
+        /// The trial.
+        source_name: String,
+        /// Where linkfit looked.
+        why: String,
+    },
     /// An external-loads file's times do not cover the trial, or it is inconsistent.
     #[error("{file}: {what}")]
     Loads {
@@ -378,40 +386,17 @@ pub fn clinical_moments(kind: JointKind, side: Side, jcs: &Vector3<f64>) -> [f64
     [f, m * jcs.x, m * jcs.y]
 }
 
-/// Inverse dynamics of a fitted trial. `kin` gives the segments' (anatomical) frames, in which
-/// the model's inertial parameters are expressed; `reactions` the ground reactions at the
-/// trial's frames (from [`plate_reactions`] or [`external_reactions`]).
-pub fn inverse_dynamics(
+/// The inertial parameters of every segment of `model` (in the frames of `kin`) for a body of
+/// `body_mass_kg`: the model's declarations evaluated on the fitted trial. Every segment below
+/// the root must declare them.
+pub fn segment_inertias(
     trial: &Trial,
     model: &Model,
     fit: &Fit,
     kin: &Kinematics,
-    reactions: Vec<GroundReaction>,
-    opts: &DynamicsOptions,
-) -> Result<Dynamics, DynamicsError> {
+    body_mass_kg: f64,
+) -> Result<Vec<Option<SegmentInertia>>, DynamicsError> {
     let source = source_name(trial);
-    let n = trial.n_frames();
-    if fit.segments.len() != model.segments.len()
-        || kin.segments.len() != model.segments.len()
-        || fit.joints.len() != model.joints.len()
-        || fit.n_frames != n
-    {
-        return Err(DynamicsError::Mismatch {
-            source_name: source,
-            what: format!("the fit ({}) is not of model {} on this trial", fit.model, model.name),
-        });
-    }
-    let m_body = opts.body_mass_kg;
-    if !(m_body.is_finite() && m_body > 1.0 && m_body < 700.0) {
-        return Err(DynamicsError::Mass {
-            source_name: source,
-            mass_kg: m_body,
-            from: opts.mass_source.clone(),
-        });
-    }
-    let mut warnings = Vec::new();
-
-    // Inertial parameters.
     let mut inertia = Vec::with_capacity(model.segments.len());
     for (s, seg) in model.segments.iter().enumerate() {
         match &seg.inertia {
@@ -424,25 +409,46 @@ pub fn inverse_dynamics(
             None => inertia.push(None),
             Some(def) => {
                 let local = |p: &AnatomicalPoint| mean_local(trial, model, fit, kin, s, p);
-                let si = inertia::segment_inertia(&seg.name, def, m_body, &local).map_err(
-                    |what| DynamicsError::Inertia {
+                let si = inertia::segment_inertia(&seg.name, def, body_mass_kg, &local)
+                    .map_err(|what| DynamicsError::Inertia {
                         source_name: source.clone(),
                         segment: seg.name.clone(),
                         what,
-                    },
-                )?;
+                    })?;
                 inertia.push(Some(si));
             }
         }
     }
-    let declared: f64 = inertia.iter().flatten().map(|i| i.mass_kg).sum();
-    if declared > m_body {
-        warnings.push(format!(
-            "the model's segments weigh {declared:.1} kg, more than the body's {m_body:.1} kg: check the inertial parameters"
-        ));
-    }
+    Ok(inertia)
+}
 
-    // States.
+/// Inverse dynamics of a fitted trial. `kin` gives the segments' (anatomical) frames, in which
+/// the model's inertial parameters are expressed; `reactions` the ground reactions at the
+/// trial's frames (from [`plate_reactions`] or [`external_reactions`]).
+pub fn inverse_dynamics(
+    trial: &Trial,
+    model: &Model,
+    fit: &Fit,
+    kin: &Kinematics,
+    reactions: Vec<GroundReaction>,
+    opts: &DynamicsOptions,
+) -> Result<Dynamics, DynamicsError> {
+    let n = trial.n_frames();
+    if fit.segments.len() != model.segments.len()
+        || kin.segments.len() != model.segments.len()
+        || fit.joints.len() != model.joints.len()
+        || fit.n_frames != n
+    {
+        return Err(DynamicsError::Mismatch {
+            source_name: source_name(trial),
+            what: format!(
+                "the fit ({}) is not of model {} on this trial",
+                fit.model, model.name
+            ),
+        });
+    }
+    check_mass(trial, opts)?;
+    let inertia = segment_inertias(trial, model, fit, kin, opts.body_mass_kg)?;
     let states: Vec<Vec<Option<BodyState>>> = (0..model.segments.len())
         .map(|s| {
             let com = inertia[s].as_ref().map_or(Vector3::zeros(), |i| i.com());
@@ -450,6 +456,94 @@ pub fn inverse_dynamics(
             segment_states(&poses, &com, trial.point_rate_hz)
         })
         .collect();
+    let chain = Chain {
+        inertia,
+        states,
+        centres: fit.joints.iter().map(|j| j.centres.clone()).collect(),
+        leg_lengths: model
+            .joints
+            .iter()
+            .map(|j| leg_length(model, fit, j.side))
+            .collect(),
+    };
+    solve(trial, model, chain, reactions, opts)
+}
+
+fn check_mass(trial: &Trial, opts: &DynamicsOptions) -> Result<(), DynamicsError> {
+    let m = opts.body_mass_kg;
+    if m.is_finite() && m > 1.0 && m < 700.0 {
+        Ok(())
+    } else {
+        Err(DynamicsError::Mass {
+            source_name: source_name(trial),
+            mass_kg: m,
+            from: opts.mass_source.clone(),
+        })
+    }
+}
+
+/// The chain's data Newton–Euler runs on, however obtained: from a fit ([`inverse_dynamics`]),
+/// or from known poses or states (simulations, tests).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Chain {
+    /// Per segment, its inertial parameters (in the frames of `states`); required below the
+    /// root.
+    pub inertia: Vec<Option<SegmentInertia>>,
+    /// Per segment, its states per frame ([`segment_states`] of its poses).
+    pub states: Vec<Vec<Option<BodyState>>>,
+    /// Per joint, its centre per frame (m, lab).
+    pub centres: Vec<Vec<Option<Vector3<f64>>>>,
+    /// Per joint, the thigh plus shank length (m) of its leg.
+    pub leg_lengths: Vec<Option<f64>>,
+}
+
+/// Inverse dynamics of `chain` with the ground reactions `reactions`: contacts, Newton–Euler,
+/// resolution, clinical moments, power. `trial` gives the markers for the foot–plate
+/// assignment and names the trial in messages.
+pub fn solve(
+    trial: &Trial,
+    model: &Model,
+    chain: Chain,
+    reactions: Vec<GroundReaction>,
+    opts: &DynamicsOptions,
+) -> Result<Dynamics, DynamicsError> {
+    let source = source_name(trial);
+    let n = trial.n_frames();
+    check_mass(trial, opts)?;
+    let m_body = opts.body_mass_kg;
+    let Chain {
+        inertia,
+        states,
+        centres,
+        leg_lengths,
+    } = chain;
+    if inertia.len() != model.segments.len()
+        || states.len() != model.segments.len()
+        || centres.len() != model.joints.len()
+        || states.iter().any(|s| s.len() != n)
+        || centres.iter().any(|c| c.len() != n)
+        || reactions.iter().any(|r| r.force.len() != n)
+    {
+        return Err(DynamicsError::Mismatch {
+            source_name: source,
+            what: format!("the chain's data are not of model {} over {n} frames", model.name),
+        });
+    }
+    for (s, seg) in model.segments.iter().enumerate() {
+        if seg.parent.is_some() && inertia[s].is_none() {
+            return Err(DynamicsError::NoInertia {
+                model: model.name.clone(),
+                segment: seg.name.clone(),
+            });
+        }
+    }
+    let mut warnings = Vec::new();
+    let declared: f64 = inertia.iter().flatten().map(|i| i.mass_kg).sum();
+    if declared > m_body {
+        warnings.push(format!(
+            "the model's segments weigh {declared:.1} kg, more than the body's {m_body:.1} kg: check the inertial parameters"
+        ));
+    }
 
     // Contacts.
     let mut manual: Vec<(usize, Option<usize>)> = Vec::new();
@@ -537,7 +631,7 @@ pub fn inverse_dynamics(
             if up.norm() == 0.0 {
                 // No ground reaction: the root segment's mean proximal (y) axis.
                 for t in 0..n {
-                    if let Some(p) = pose_at(kin, 0, t) {
+                    if let Some(p) = states[0][t] {
                         up += p.rotation.column(1);
                     }
                 }
@@ -562,8 +656,6 @@ pub fn inverse_dynamics(
         })
         .collect();
     let joint_parent: Vec<usize> = model.joints.iter().map(|j| j.parent).collect();
-    let centres: Vec<Vec<Option<Vector3<f64>>>> =
-        fit.joints.iter().map(|j| j.centres.clone()).collect();
     let loads = newton_euler::joint_loads(
         &newton_euler::Inputs {
             bodies: &bodies,
@@ -628,7 +720,7 @@ pub fn inverse_dynamics(
                 moment,
                 power,
                 clinical,
-                leg_length_m: leg_length(model, fit, j.side),
+                leg_length_m: leg_lengths[ji],
             }
         })
         .collect();

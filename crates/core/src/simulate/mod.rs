@@ -52,6 +52,7 @@
 //! Each comes from its own random stream of the seed, so changing one option leaves the others'
 //! draws unchanged.
 
+pub mod contact;
 mod rng;
 
 use nalgebra::{Matrix3, Vector3};

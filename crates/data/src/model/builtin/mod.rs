@@ -162,6 +162,7 @@ mod tests {
         assert!(m.segments.iter().all(|s| s.anatomical.is_some()));
         for s in &mut m.segments {
             s.anatomical = None;
+            s.inertia = None;
         }
         for j in &mut m.joints {
             j.kind = None;
