@@ -40,6 +40,8 @@ pub const KNOWN_OUTPUTS: &[&str] = &[
     "poses.csv",
     "angles.csv",
     "joint_centres.trc",
+    "dynamics.csv",
+    "inverse_dynamics.sto",
     "vmarkers.trc",
     "report.html",
     "angles.mot",

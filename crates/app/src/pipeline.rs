@@ -269,6 +269,7 @@ pub fn write_outputs(dir: &Path, f: &Fitted) -> Result<Vec<PathBuf>, linkfit_io:
     let extras = linkfit_products::output::Extras {
         kinematics: f.kinematics.as_ref(),
         conditioning: Some((&f.model, &f.conditioning)),
+        dynamics: f.dynamics.as_ref().map(|d| (&f.model, d)),
     };
     let written = linkfit_products::output::write_output(dir, &f.fit, extras)?;
     linkfit_products::output::record_input(dir, &f.request.with_absolute_paths())?;

@@ -164,6 +164,12 @@ fn run_single(
         "{}",
         linkfit::output::conditioning_text(&fitted.conditioning, &fitted.model)
     );
+    if let Some(d) = &fitted.dynamics {
+        print!(
+            "{}",
+            linkfit::output::dynamics::dynamics_text(&fitted.model, d, &fitted.fit)
+        );
+    }
     println!("\nwrote:");
     for p in written {
         println!("  {}", p.display());

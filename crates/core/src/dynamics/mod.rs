@@ -459,7 +459,7 @@ pub fn inverse_dynamics(
     let chain = Chain {
         inertia,
         states,
-        centres: fit.joints.iter().map(|j| j.centres.clone()).collect(),
+        centres: joint_centres(model, fit, kin),
         leg_lengths: model
             .joints
             .iter()
@@ -467,6 +467,35 @@ pub fn inverse_dynamics(
             .collect(),
     };
     solve(trial, model, chain, reactions, opts)
+}
+
+/// Each joint's centre per frame (m, lab): Step 2's, or the regression's where the model uses
+/// it for the anatomical frames (`centre = "regression"`), so that the moments are about the
+/// centre the angles and frames use.
+pub fn joint_centres(model: &Model, fit: &Fit, kin: &Kinematics) -> Vec<Vec<Option<Vector3<f64>>>> {
+    model
+        .joints
+        .iter()
+        .enumerate()
+        .map(|(ji, j)| {
+            match kin
+                .regressions
+                .iter()
+                .find(|r| r.joint == j.name && r.used_for_frames)
+            {
+                Some(r) => {
+                    let local = Vector3::from(r.centre_parent_m);
+                    (0..fit.n_frames)
+                        .map(|t| {
+                            crate::estimate::fit::link_pose(fit, j.parent, t)
+                                .map(|p| p.transform(&local))
+                        })
+                        .collect()
+                }
+                None => fit.joints[ji].centres.clone(),
+            }
+        })
+        .collect()
 }
 
 fn check_mass(trial: &Trial, opts: &DynamicsOptions) -> Result<(), DynamicsError> {

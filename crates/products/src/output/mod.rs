@@ -1,5 +1,6 @@
 //! The output folder of a fit: `summary.json`, `poses.csv`, `angles.csv`,
-//! `joint_centres.trc`, `vmarkers.trc`, and the human summary printed by `linkfit fit`.
+//! `joint_centres.trc`, `vmarkers.trc`, `dynamics.csv` (with inverse dynamics), and the human
+//! summary printed by `linkfit fit`.
 //!
 //! Every file is written atomically ([`linkfit_io::atomic::write_atomic`]); the TRC files go
 //! through [`linkfit_io::write_trial`] (millimetres, readable by OpenSim). Positions in the CSV
@@ -9,6 +10,7 @@
 //! [`write_fit_conditioned`] also records what was done in `summary.json` (see [`conditioning`]).
 
 pub mod conditioning;
+pub mod dynamics;
 mod kinematics;
 mod number;
 mod summary;
@@ -38,6 +40,9 @@ pub struct Extras<'a> {
     /// Conditioning: `summary.json` gets the `conditioning` object and each segment's
     /// `filled_frames` ([`add_conditioning`]).
     pub conditioning: Option<(&'a Model, &'a ConditionReport)>,
+    /// Inverse dynamics: `dynamics.csv` is written and `summary.json` gets a `dynamics`
+    /// object ([`dynamics`]).
+    pub dynamics: Option<(&'a Model, &'a linkfit_core::dynamics::Dynamics)>,
 }
 
 /// Writes the output folder of `fit` into `dir` (created if needed) and returns the paths
@@ -58,7 +63,7 @@ pub fn write_fit_kinematics(
         fit,
         Extras {
             kinematics: Some(kin),
-            conditioning: None,
+            ..Extras::default()
         },
     )
 }
@@ -74,8 +79,8 @@ pub fn write_fit_conditioned(
         dir,
         fit,
         Extras {
-            kinematics: None,
             conditioning: Some((model, report)),
+            ..Extras::default()
         },
     )
 }
@@ -92,6 +97,9 @@ pub fn write_output(dir: &Path, fit: &Fit, extras: Extras<'_>) -> Result<Vec<Pat
     }
     if let Some((model, report)) = extras.conditioning {
         add_conditioning(&mut summary, fit, model, report);
+    }
+    if let (Some((model, d)), Some(obj)) = (extras.dynamics, summary.as_object_mut()) {
+        obj.insert("dynamics".into(), dynamics::dynamics_json(fit, model, d));
     }
     let json = serde_json::to_vec_pretty(&summary)
         .map_err(|e| Error::new(&p, ErrorKind::Unwritable(e.to_string())))?;
@@ -118,6 +126,11 @@ pub fn write_output(dir: &Path, fit: &Fit, extras: Extras<'_>) -> Result<Vec<Pat
     if !fit.vmarkers.is_empty() {
         let p = dir.join("vmarkers.trc");
         linkfit_io::write_trial(&p, &vmarker_trial(fit))?;
+        written.push(p);
+    }
+    if let Some((_, d)) = extras.dynamics {
+        let p = dir.join("dynamics.csv");
+        linkfit_io::atomic::write_atomic(&p, |w| dynamics::dynamics_csv(fit, d, w))?;
         written.push(p);
     }
     Ok(written)
