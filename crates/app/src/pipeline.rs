@@ -247,6 +247,12 @@ pub fn run_trial_with(
             for w in &dy.warnings {
                 notes.push(format!("dynamics: {w}"));
             }
+            if req.lowpass_hz.is_none() {
+                notes.push(
+                    "dynamics: the markers were not low-passed: accelerations (twice-differentiated positions) amplify their noise; give --lowpass HZ (6 Hz is usual for walking)"
+                        .into(),
+                );
+            }
             Some(dy)
         }
         None => None,

@@ -9,8 +9,9 @@
 //!   0 inside); the contact goes to the foot whose median distance is smallest, if that is at
 //!   most [`AssignOptions::max_cop_distance_m`]. None close enough: excluded ("no foot over
 //!   it"), and no foot's load changes.
-//! - **two feet**: when another foot is also down on the plate (a marker over the plate and
-//!   within [`AssignOptions::down_m`] of its lowest height in the contact) in at least
+//! - **two feet**: when another foot is also down on the plate (a marker over the plate, within
+//!   [`AssignOptions::down_m`] of its lowest height over the trial, and moving slower than
+//!   [`AssignOptions::still_m_s`]: a foot swinging past is neither) in at least
 //!   [`AssignOptions::min_frames`] frames, the plate measured both: excluded, and both feet's
 //!   loads are unknown during the contact (their joint moments are missing there).
 //! - **partly off**: when a marker of the assigned foot is down (as above) and lies more than
@@ -35,8 +36,11 @@ pub struct AssignOptions {
     /// Largest median distance (m) from the centre of pressure to a foot's outline for the
     /// contact to be that foot's. Default 0.1 m.
     pub max_cop_distance_m: f64,
-    /// A marker within this height (m) of its lowest over the contact is down. Default 0.03 m.
+    /// A marker within this height (m) of its lowest over the trial is down (if also still).
+    /// Default 0.03 m.
     pub down_m: f64,
+    /// A down marker moves slower than this (m/s). Default 0.8 m/s.
+    pub still_m_s: f64,
     /// A down marker farther than this (m) outside the plate's edge means the foot is partly
     /// off the plate. Default 0.03 m.
     pub off_plate_m: f64,
@@ -49,6 +53,7 @@ impl Default for AssignOptions {
         AssignOptions {
             max_cop_distance_m: 0.1,
             down_m: 0.03,
+            still_m_s: 0.8,
             off_plate_m: 0.03,
             min_frames: 3,
         }
@@ -319,11 +324,18 @@ pub fn assign_contacts(
                 continue;
             }
             // Down markers of a foot over / off the plate, counted in frames.
+            let n = trial.n_frames();
+            let speed = |m: usize, t: usize| -> Option<f64> {
+                let a = trial.markers.get(t.saturating_sub(1), m)?;
+                let b = trial.markers.get((t + 1).min(n - 1), m)?;
+                let dt = ((t + 1).min(n - 1) - t.saturating_sub(1)) as f64 / trial.point_rate_hz;
+                (dt > 0.0).then(|| (b - a).norm() / dt)
+            };
             let down_counts = |f: usize| -> (usize, usize) {
                 let lowest: Vec<f64> = markers[f]
                     .iter()
                     .map(|&m| {
-                        (first..=last)
+                        (0..n)
                             .filter_map(|t| trial.markers.get(t, m))
                             .map(|p| height(&p))
                             .fold(f64::INFINITY, f64::min)
@@ -336,7 +348,9 @@ pub fn assign_contacts(
                         let Some(p) = trial.markers.get(t, m) else {
                             continue;
                         };
-                        if height(&p) > lowest[k] + opts.down_m {
+                        if height(&p) > lowest[k] + opts.down_m
+                            || speed(m, t).map_or(true, |v| v > opts.still_m_s)
+                        {
                             continue;
                         }
                         let out_by = geometry.outside_by(&p);
@@ -398,4 +412,83 @@ mod tests {
         assert!((distance_to_hull([2.0, 0.5], &sq) - 1.0).abs() < 1e-12);
         assert!((distance_to_hull([0.5, 2.0], &[[0.0, 0.0], [1.0, 0.0]]) - 2.0).abs() < 1e-12);
     }
+}
+
+/// Runs of frames `(foot, first, last)` in which a foot is on the ground but not on a plate:
+/// one of its markers down (within [`AssignOptions::down_m`] of its lowest height over the
+/// trial, and slower than [`AssignOptions::still_m_s`]) and none of its down markers over a
+/// plate, while no contact is given to it. Its ground reaction is not measured there, so its
+/// joint moments would be wrong: inverse dynamics leaves them missing. Only for platforms
+/// (an external-loads file holds every contact).
+pub fn feet_off_plates(
+    model: &Model,
+    trial: &Trial,
+    reactions: &[GroundReaction],
+    contacts: &[Contact],
+    opts: &AssignOptions,
+) -> Vec<(usize, usize, usize)> {
+    let plates: Vec<&super::plates::PlateGeometry> =
+        reactions.iter().filter_map(|r| r.geometry()).collect();
+    if plates.is_empty() || plates.len() != reactions.len() {
+        return Vec::new();
+    }
+    let up = reactions[0].up;
+    let n = trial.n_frames();
+    let mut out = Vec::new();
+    for f in feet(model) {
+        let ms = segment_markers(model, trial, f);
+        let lowest: Vec<f64> = ms
+            .iter()
+            .map(|&m| {
+                (0..n)
+                    .filter_map(|t| trial.markers.get(t, m))
+                    .map(|p| p.dot(&up))
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .collect();
+        let loaded = |t: usize| {
+            contacts
+                .iter()
+                .any(|c| c.segment == Some(f) && (c.first..=c.last).contains(&t))
+        };
+        let off = |t: usize| -> bool {
+            if loaded(t) {
+                return false;
+            }
+            let mut down = false;
+            for (k, &m) in ms.iter().enumerate() {
+                let (Some(p), Some(a), Some(b)) = (
+                    trial.markers.get(t, m),
+                    trial.markers.get(t.saturating_sub(1), m),
+                    trial.markers.get((t + 1).min(n - 1), m),
+                ) else {
+                    continue;
+                };
+                let dt = ((t + 1).min(n - 1) - t.saturating_sub(1)) as f64 / trial.point_rate_hz;
+                let still = dt > 0.0 && (b - a).norm() / dt <= opts.still_m_s;
+                if p.dot(&up) <= lowest[k] + opts.down_m && still {
+                    if plates.iter().any(|g| g.contains(&p, 0.0)) {
+                        return false;
+                    }
+                    down = true;
+                }
+            }
+            down
+        };
+        let mut start = None;
+        for t in 0..=n {
+            let o = t < n && off(t);
+            match (o, start) {
+                (true, None) => start = Some(t),
+                (false, Some(s)) => {
+                    if t - s >= opts.min_frames {
+                        out.push((f, s, t - 1));
+                    }
+                    start = None;
+                }
+                _ => {}
+            }
+        }
+    }
+    out
 }

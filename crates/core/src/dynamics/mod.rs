@@ -632,8 +632,8 @@ pub fn solve(
             warnings.push(format!(
                 "{} contact in frames {}-{} excluded: {reason}{}",
                 r.name,
-                c.first,
-                c.last,
+                trial.first_frame as usize + c.first,
+                trial.first_frame as usize + c.last,
                 if feet.is_empty() {
                     String::new()
                 } else {
@@ -647,6 +647,18 @@ pub fn solve(
                 }
             ));
         }
+    }
+
+    for (f, a, b) in assign::feet_off_plates(model, trial, &reactions, &contacts, &opts.assign) {
+        for w in external[f].iter_mut().take(b + 1).skip(a) {
+            *w = None;
+        }
+        warnings.push(format!(
+            "{} is on the ground off the force plates in frames {}-{} (its ground reaction is not measured): the joint moments of its leg are missing there",
+            model.segments[f].name,
+            trial.first_frame as usize + a,
+            trial.first_frame as usize + b
+        ));
     }
 
     // Gravity.
@@ -757,9 +769,11 @@ pub fn solve(
     let weighed = weigh(&reactions, &contacts, model, trial.point_rate_hz, gravity.norm());
     match weighed {
         Some((a, b, m)) if ((m - m_body) / m_body).abs() > 0.10 => warnings.push(format!(
-            "the body mass {m_body:.1} kg ({}) disagrees by {:.0} % with what the plates weigh over frames {a}-{b}: {m:.1} kg (mean vertical force / g); check the mass",
+            "the body mass {m_body:.1} kg ({}) disagrees by {:.0} % with what the ground reactions weigh over frames {}-{}: {m:.1} kg (mean vertical force / g); check the mass",
             opts.mass_source,
-            (m - m_body) / m_body * 100.0
+            (m - m_body) / m_body * 100.0,
+            trial.first_frame as usize + a,
+            trial.first_frame as usize + b
         )),
         _ => {}
     }
