@@ -27,6 +27,8 @@ pub enum ReactionSource {
         baseline: Baseline,
         /// Whether the channels stored the action on the plate.
         stored_action: bool,
+        /// What the decoder assumed.
+        notes: Vec<String>,
     },
     /// An external force of an OpenSim external-loads file.
     File {
@@ -75,6 +77,7 @@ impl GroundReaction {
                 geometry: p.geometry,
                 baseline: p.baseline,
                 stored_action: p.stored_action,
+                notes: p.notes,
             },
             force: p.force,
             moment,

@@ -567,6 +567,11 @@ pub fn solve(
         }
     }
     let mut warnings = Vec::new();
+    for r in &reactions {
+        if let ReactionSource::Plate { notes, .. } = &r.source {
+            warnings.extend(notes.iter().map(|n| format!("{}: {n}", r.name)));
+        }
+    }
     let declared: f64 = inertia.iter().flatten().map(|i| i.mass_kg).sum();
     if declared > m_body {
         warnings.push(format!(

@@ -28,7 +28,9 @@
 //!
 //! Forces are in N; a moment channel's unit is its `ANALOG:UNITS` (`Nmm`, `Nm`), the
 //! trial's length unit × N when it says nothing (and always for the moment rows of a type-4
-//! calibration); a type-1 COP channel's unit is a length unit, the trial's when it says none.
+//! calibration); a type-1 COP channel's unit is a length unit, the trial's when it says none. A
+//! unit linkfit does not know (`ADC`, `V` on a scaled channel) is taken as those defaults, and
+//! [`PlateLoads::notes`] says so.
 //!
 //! # What comes out
 //! - **Baseline**: each channel's mean over the `FORCE_PLATFORM:ZERO` frames, when the file gives
@@ -140,22 +142,6 @@ pub enum PlateError {
         /// What is wrong.
         what: String,
     },
-    /// A channel's unit is not one linkfit knows.
-    #[error("{source_name}: force platform {plate}: analog channel {channel} ({label:?}) is in {unit:?}, not a {expected} unit linkfit knows")]
-    Unit {
-        /// The trial.
-        source_name: String,
-        /// The platform, 1-based.
-        plate: usize,
-        /// The 1-based analog channel.
-        channel: usize,
-        /// Its label.
-        label: String,
-        /// Its unit.
-        unit: String,
-        /// `force`, `moment` or `length`.
-        expected: &'static str,
-    },
 }
 
 /// The plate's geometry in the lab frame.
@@ -254,6 +240,8 @@ pub struct PlateSamples {
     pub baseline: Baseline,
     /// Whether the channels store the action on the plate (so the sign was turned).
     pub stored_action: bool,
+    /// What the decoder assumed (a channel unit it does not know).
+    pub notes: Vec<String>,
 }
 
 /// The ground reaction of one platform at the point rate: see the module documentation.
@@ -279,6 +267,8 @@ pub struct PlateLoads {
     pub baseline: Baseline,
     /// Whether the channels store the action on the plate (so the sign was turned).
     pub stored_action: bool,
+    /// What the decoder assumed (a channel unit it does not know).
+    pub notes: Vec<String>,
 }
 
 impl PlateLoads {
@@ -375,6 +365,7 @@ fn unit_scale(unit: &str, q: Quantity, length_m: f64) -> Option<f64> {
 struct Wired<'a> {
     values: Vec<&'a [f64]>,
     scale: Vec<f64>,
+    notes: Vec<String>,
 }
 
 fn wire<'a>(trial: &'a Trial, plate: usize, p: &ForcePlatform) -> Result<Wired<'a>, PlateError> {
@@ -383,6 +374,7 @@ fn wire<'a>(trial: &'a Trial, plate: usize, p: &ForcePlatform) -> Result<Wired<'
     let roles = roles(p.kind);
     let mut values = Vec::with_capacity(roles.len());
     let mut scale = Vec::with_capacity(roles.len());
+    let mut notes = Vec::new();
     let analog = trial.analog.as_ref();
     for (k, &which) in roles.iter().enumerate() {
         let missing = |why: String| PlateError::MissingChannel {
@@ -420,24 +412,31 @@ fn wire<'a>(trial: &'a Trial, plate: usize, p: &ForcePlatform) -> Result<Wired<'
         } else {
             unit_scale(&c.unit, q, trial.units.to_metres())
         };
-        let Some(s) = s else {
-            return Err(PlateError::Unit {
-                source_name: source.clone(),
-                plate: plate + 1,
-                channel: ch + 1,
-                label: c.label.clone(),
-                unit: c.unit.clone(),
-                expected: match q {
-                    Quantity::Force => "force",
-                    Quantity::Moment => "moment",
-                    Quantity::Length => "length",
-                },
-            });
+        let s = match s {
+            Some(s) => s,
+            None => {
+                let (what, assumed) = match q {
+                    Quantity::Force => ("force", "N".to_string()),
+                    Quantity::Moment => ("moment", format!("N·{}", trial.units)),
+                    Quantity::Length => ("length", trial.units.to_string()),
+                };
+                notes.push(format!(
+                    "analog channel {} ({:?}, the plate's {which}) says its unit is {:?}, not a {what} unit: taken as {assumed}",
+                    ch + 1,
+                    c.label,
+                    c.unit
+                ));
+                unit_scale("", q, trial.units.to_metres()).unwrap_or(1.0)
+            }
         };
         values.push(c.values.as_slice());
         scale.push(s);
     }
-    Ok(Wired { values, scale })
+    Ok(Wired {
+        values,
+        scale,
+        notes,
+    })
 }
 
 /// The decoder of one plate type: channel values (SI, baseline removed) → force and moment about
@@ -696,6 +695,7 @@ pub fn plate_samples(
         moment,
         baseline: base,
         stored_action,
+        notes: wired.notes,
     })
 }
 
@@ -773,6 +773,7 @@ pub fn plate_loads(
         threshold_n: opts.threshold_n,
         baseline: s.baseline,
         stored_action: s.stored_action,
+        notes: s.notes,
     })
 }
 
