@@ -98,10 +98,13 @@ pub fn run_dynamics(
     };
     let (mass, from) = body_mass(dreq, c3d).ok_or_else(|| DynamicsError::NoMass {
         source_name: source.clone(),
-        why: if c3d.is_some() {
-            "the C3D has no PROCESSING:Bodymass or SUBJECTS:WEIGHT".into()
-        } else {
-            "a TRC file holds no body mass".into()
+        why: match (c3d.is_some(), trial.format) {
+            (true, _) => "the C3D has no PROCESSING:Bodymass or SUBJECTS:WEIGHT".into(),
+            (false, linkfit_data::trial::Format::Trc) => "a TRC file holds no body mass".into(),
+            (false, _) => {
+                "there are no C3D parameters (PROCESSING:Bodymass, SUBJECTS:WEIGHT) to read it from"
+                    .into()
+            }
         },
     })?;
     let opts = DynamicsOptions {
