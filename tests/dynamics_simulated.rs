@@ -9,7 +9,7 @@
 //! - platform types 1–4 decoding the same load to the same force and centre of pressure.
 
 use linkfit::dynamics::{
-    self, plates::PlateOptions, BodyState, Chain, DynamicsOptions, SegmentInertia,
+    self, plates::PlateOptions, BodyState, Chain, DynamicsOptions, Motion, SegmentInertia,
 };
 use linkfit::simulate::contact::{simulate_contact, ContactOptions, ContactTruth, PlateSpec};
 use linkfit::simulate::SimOptions;
@@ -51,10 +51,10 @@ fn exact_states(t: &ContactTruth) -> Vec<Vec<Option<BodyState>>> {
         .collect()
 }
 
-fn centres(t: &ContactTruth) -> Vec<Vec<Option<Vector3<f64>>>> {
+fn centres(t: &ContactTruth) -> Vec<std::borrow::Cow<'static, [Option<Vector3<f64>>]>> {
     t.joint_centres_m
         .iter()
-        .map(|c| c.iter().map(|p| Some(Vector3::from(*p))).collect())
+        .map(|c| c.iter().map(|p| Some(Vector3::from(*p))).collect::<Vec<_>>().into())
         .collect()
 }
 
@@ -131,7 +131,7 @@ fn exact_kinematics_recover_the_moments_to_1e6_of_their_peak() {
         dynamics::plate_reactions(&sim.trial, &PlateOptions::default(), &[]).unwrap();
     let chain = Chain {
         inertia: inertia(&sim.contact),
-        states: exact_states(&sim.contact),
+        motion: Motion::States(exact_states(&sim.contact)),
         centres: centres(&sim.contact),
         leg_lengths: vec![None; 3],
     };
@@ -139,9 +139,13 @@ fn exact_kinematics_recover_the_moments_to_1e6_of_their_peak() {
     // Both platforms' contacts went to the foot.
     assert_eq!(d.contacts.len(), 2, "{:?}", d.contacts);
     assert!(d.contacts.iter().all(|c| c.segment == Some(3)), "{:?}", d.contacts);
+    eprintln!("{:?}", d.warnings);
+    assert!(d.warnings.iter().any(|w| w.contains("off the force plates")));
     for (j, (em, ef, k)) in ["hip", "knee", "ankle"].iter().zip(errors(&d, &sim.contact, 0)) {
         eprintln!("exact kinematics, {j}: moment error {em:.2e} of peak, force {ef:.2e}, {k} frames");
-        assert_eq!(k, sim.trial.n_frames());
+        // Every frame but those of the stances off the plates (stance 0 at the start, stance
+        // 3 at the end: the foot is down there, its load unmeasured, so its moments missing).
+        assert!(k > 1100, "{j}: {k} frames");
         assert!(em < 1e-6 && ef < 1e-6, "{j}: {em:e} {ef:e}");
     }
 }
@@ -159,9 +163,9 @@ fn the_differentiator_states_its_error_per_joint() {
     let n = sim.trial.n_frames();
     let rate = sim.trial.point_rate_hz;
     let inertia = inertia(&sim.contact);
-    let states: Vec<Vec<Option<BodyState>>> = (0..4)
+    let poses: Vec<std::borrow::Cow<[Option<linkfit::estimate::Pose>]>> = (0..4)
         .map(|s| {
-            let poses: Vec<Option<linkfit::estimate::Pose>> = (0..n)
+            (0..n)
                 .map(|f| {
                     let (o, a) = sim.walk.pose(s, f).unwrap();
                     Some(linkfit::estimate::Pose {
@@ -169,16 +173,16 @@ fn the_differentiator_states_its_error_per_joint() {
                         rotation: a,
                     })
                 })
-                .collect();
-            let com = inertia[s]
-                .as_ref()
-                .map_or(Vector3::zeros(), |i| Vector3::from(i.com_m));
-            dynamics::segment_states(&poses, &com, rate)
+                .collect::<Vec<_>>()
+                .into()
         })
         .collect();
     let chain = Chain {
         inertia,
-        states,
+        motion: Motion::Poses {
+            poses,
+            rate_hz: rate,
+        },
         centres: centres(&sim.contact),
         leg_lengths: vec![None; 3],
     };

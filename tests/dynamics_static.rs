@@ -16,7 +16,7 @@
 use std::path::{Path, PathBuf};
 
 use linkfit::dynamics::{
-    self, newton_euler, plates::PlateOptions, BodyState, Chain, DynamicsOptions, SegmentInertia,
+    self, newton_euler, plates::PlateOptions, BodyState, Chain, DynamicsOptions, Motion, SegmentInertia,
 };
 use linkfit::simulate::contact::{simulate_standing, StandingOptions};
 use nalgebra::{Matrix3, Vector3};
@@ -58,7 +58,7 @@ fn a_still_subject_on_two_plates() {
             })
             .collect(),
         // The still poses through the differentiator.
-        states: (0..7)
+        motion: Motion::States((0..7)
             .map(|s| {
                 let (o, a) = sim.poses[s];
                 let poses = vec![
@@ -71,11 +71,11 @@ fn a_still_subject_on_two_plates() {
                 let com = Vector3::from(t.inertia[s].com_m);
                 dynamics::segment_states(&poses, &com, trial.point_rate_hz)
             })
-            .collect(),
+            .collect()),
         centres: t
             .joint_centres_m
             .iter()
-            .map(|c| c.iter().map(|p| Some(Vector3::from(*p))).collect())
+            .map(|c| c.iter().map(|p| Some(Vector3::from(*p))).collect::<Vec<_>>().into())
             .collect(),
         leg_lengths: vec![None; 6],
     };

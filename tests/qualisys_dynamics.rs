@@ -152,10 +152,10 @@ fn qualisys_plates_feet_and_stance_moments() {
         assert!(min(&hip[..n / 3]) < -0.2, "{side}: no hip extensor moment in early stance");
         assert!(max(&hip[n / 2..]) > 0.3, "{side}: no hip flexor moment in late stance");
     }
-    write_figure(d, &fitted, first);
+    write_figure(d, &fitted);
 }
 
-fn write_figure(d: &Dynamics, f: &linkfit::Fitted, first: usize) {
+fn write_figure(d: &Dynamics, f: &linkfit::Fitted) {
     let rate = f.fit.point_rate_hz;
     let model = &f.model;
     let time = |t: usize| t as f64 / rate;

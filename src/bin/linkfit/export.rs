@@ -14,7 +14,9 @@ pub struct Args {
     /// An output folder of `linkfit fit`.
     pub dir: PathBuf,
     /// Formats, comma separated: `mot` (OpenSim joint angles), `c3d` (the trial with joint
-    /// centres and v-markers added), `bvh` (the link tree as a skeleton), or `all`.
+    /// centres and v-markers added, and with --dynamics the joint moments and powers), `bvh`
+    /// (the link tree as a skeleton), `sto` (with --dynamics: the joint moments as OpenSim's
+    /// inverse_dynamics.sto), or `all`.
     #[arg(long, value_parser = parse_formats)]
     pub to: Formats,
 }
@@ -26,7 +28,7 @@ pub struct Formats(pub Vec<ExportFormat>);
 /// A comma-separated list of export formats, for clap.
 pub fn parse_formats(s: &str) -> Result<Formats, String> {
     match ExportFormat::parse_list(s) {
-        Ok(v) if v.is_empty() => Err("no format named (mot, c3d, bvh or all)".into()),
+        Ok(v) if v.is_empty() => Err("no format named (mot, c3d, bvh, sto or all)".into()),
         Ok(v) => Ok(Formats(v)),
         Err(e) => Err(e.to_string()),
     }

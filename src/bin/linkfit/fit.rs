@@ -96,13 +96,19 @@ pub struct Args {
     #[arg(long, value_name = "SEGMENT", requires = "report")]
     pub skin: Option<String>,
     /// Also write exports, comma separated: `mot` (`OUT/angles.mot`), `c3d` (`OUT/fit.c3d`),
-    /// `bvh` (`OUT/fit.bvh`), or `all`.
+    /// `bvh` (`OUT/fit.bvh`), `sto` (with --dynamics: `OUT/inverse_dynamics.sto`), or `all`.
     #[arg(long, value_parser = crate::export::parse_formats)]
     pub export: Option<crate::export::Formats>,
 }
 
 /// Runs `linkfit fit`.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    if let Some(f) = &args.export {
+        // `all` includes sto, which a fit without dynamics skips; naming it alone is a mistake.
+        if f.0 == [linkfit::export::ExportFormat::Sto] && !args.dynamics.dynamics {
+            anyhow::bail!("--export sto writes the joint moments of inverse dynamics: add --dynamics (and --mass KG)");
+        }
+    }
     // The model and the map first: their errors do not depend on the output folder.
     let model = linkfit::model::load(&args.model)?;
     let map = args

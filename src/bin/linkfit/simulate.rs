@@ -45,6 +45,18 @@ pub struct Args {
         allow_negative_numbers = true
     )]
     yaw_deg: f64,
+    /// Contact: the right foot steps on a type-2 platform (second stance) and a type-4 one
+    /// (third stance) with a prescribed ground reaction, written as their analog channels; the
+    /// truth gains `contact` (the loads, the segments' inertial parameters as paper-right-leg
+    /// declares them, their exact states, and the joint forces and moments).
+    #[arg(long)]
+    contact: bool,
+    /// With --contact: the body mass, kg.
+    #[arg(long, value_name = "KG", default_value_t = 75.0, requires = "contact")]
+    mass: f64,
+    /// With --contact: white noise SD on each force-plate channel, N.
+    #[arg(long, value_name = "N", default_value_t = 0.0, requires = "contact")]
+    plate_noise_n: f64,
 }
 
 /// Runs `linkfit simulate`.
@@ -60,11 +72,28 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         yaw_deg: args.yaw_deg,
         ..SimOptions::default()
     };
-    let sim = simulate(&opts)?;
-    linkfit::io::write_trial(&args.out, &sim.trial)?;
+    let (trial, truth) = if args.contact {
+        let c = linkfit::simulate::contact::simulate_contact(
+            &linkfit::simulate::contact::ContactOptions {
+                walk: opts.clone(),
+                body_mass_kg: args.mass,
+                channel_noise_n: args.plate_noise_n,
+                ..Default::default()
+            },
+        )?;
+        let mut truth = serde_json::to_value(&c.walk)?;
+        if let Some(o) = truth.as_object_mut() {
+            o.insert("contact".into(), serde_json::to_value(&c.contact)?);
+        }
+        (c.trial, truth)
+    } else {
+        let sim = simulate(&opts)?;
+        (sim.trial, serde_json::to_value(&sim.truth)?)
+    };
+    linkfit::io::write_trial(&args.out, &trial)?;
     if let Some(path) = &args.truth {
         linkfit::io::atomic::write_atomic(path, |w| {
-            serde_json::to_writer(&mut *w, &sim.truth).map_err(std::io::Error::other)?;
+            serde_json::to_writer(&mut *w, &truth).map_err(std::io::Error::other)?;
             w.write_all(b"\n")
         })
         .with_context(|| "writing the ground truth")?;
@@ -74,13 +103,26 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         args.out.display(),
         opts.frames,
         opts.rate_hz,
-        sim.trial.markers.n_markers(),
+        trial.markers.n_markers(),
         args.noise_mm,
         args.artefact_mm,
         opts.gaps,
         opts.gap_frames,
         opts.seed
     );
+    if args.contact {
+        println!(
+            "  with {} force platforms (types {}) under the right foot, body mass {} kg",
+            trial.force_platforms.len(),
+            trial
+                .force_platforms
+                .iter()
+                .map(|p| p.kind.to_string())
+                .collect::<Vec<_>>()
+                .join(", "),
+            args.mass
+        );
+    }
     if let Some(path) = &args.truth {
         println!("wrote {} (ground truth)", path.display());
     }

@@ -239,6 +239,26 @@ pub fn assign_contacts(
     let markers: Vec<Vec<usize>> = (0..model.segments.len())
         .map(|s| segment_markers(model, trial, s))
         .collect();
+    let n = trial.n_frames();
+    // Each foot marker's lowest height over the trial, along the first reaction's vertical
+    // (computed once: it is a pass over the whole trial).
+    let up0 = reactions.first().map_or(Vector3::z(), |r| r.up);
+    let lowest_along_up: Vec<Vec<f64>> = (0..model.segments.len())
+        .map(|s| {
+            if !feet.contains(&s) {
+                return Vec::new();
+            }
+            markers[s]
+                .iter()
+                .map(|&m| {
+                    (0..n)
+                        .filter_map(|t| trial.markers.get(t, m))
+                        .map(|p| p.dot(&up0))
+                        .fold(f64::INFINITY, f64::min)
+                })
+                .collect()
+        })
+        .collect();
     let mut out = Vec::new();
     for (ri, r) in reactions.iter().enumerate() {
         for (first, last) in r.contacts() {
@@ -324,23 +344,28 @@ pub fn assign_contacts(
                 continue;
             }
             // Down markers of a foot over / off the plate, counted in frames.
-            let n = trial.n_frames();
             let speed = |m: usize, t: usize| -> Option<f64> {
                 let a = trial.markers.get(t.saturating_sub(1), m)?;
                 let b = trial.markers.get((t + 1).min(n - 1), m)?;
                 let dt = ((t + 1).min(n - 1) - t.saturating_sub(1)) as f64 / trial.point_rate_hz;
                 (dt > 0.0).then(|| (b - a).norm() / dt)
             };
+            let surface = geometry.centre.dot(&r.up);
             let down_counts = |f: usize| -> (usize, usize) {
-                let lowest: Vec<f64> = markers[f]
-                    .iter()
-                    .map(|&m| {
-                        (0..n)
-                            .filter_map(|t| trial.markers.get(t, m))
-                            .map(|p| height(&p))
-                            .fold(f64::INFINITY, f64::min)
-                    })
-                    .collect();
+                // Heights above this plate's surface.
+                let lowest: Vec<f64> = if (r.up - up0).norm() < 1e-9 {
+                    lowest_along_up[f].iter().map(|h| h - surface).collect()
+                } else {
+                    markers[f]
+                        .iter()
+                        .map(|&m| {
+                            (0..n)
+                                .filter_map(|t| trial.markers.get(t, m))
+                                .map(|p| height(&p))
+                                .fold(f64::INFINITY, f64::min)
+                        })
+                        .collect()
+                };
                 let (mut over, mut off) = (0, 0);
                 for t in first..=last {
                     let (mut o, mut x) = (false, false);

@@ -288,8 +288,6 @@ pub struct Dynamics {
     pub sequence: Sequence,
     /// Per segment, its inertial parameters (`None` for a root without a declaration).
     pub inertia: Vec<Option<SegmentInertia>>,
-    /// Per segment, its states per frame (lab).
-    pub states: Vec<Vec<Option<BodyState>>>,
     /// The ground reactions.
     pub reactions: Vec<GroundReaction>,
     /// Every contact and what became of it.
@@ -308,6 +306,11 @@ fn pose_at(kin: &Kinematics, s: usize, t: usize) -> Option<Pose> {
     kin.segments.get(s)?.poses.poses.get(t).copied().flatten()
 }
 
+/// Segment `s`'s anatomical poses, per frame.
+fn anatomical_poses(kin: &Kinematics, s: usize) -> &[Option<Pose>] {
+    &kin.segments[s].poses.poses
+}
+
 /// Mean position of a point in segment `s`'s frame over the frames where both exist.
 fn mean_local(
     trial: &Trial,
@@ -318,28 +321,33 @@ fn mean_local(
     p: &AnatomicalPoint,
 ) -> Result<Vector3<f64>, String> {
     let n = trial.n_frames();
-    let global = |t: usize| -> Option<Vector3<f64>> {
-        match p {
-            AnatomicalPoint::Joint(j) => {
-                let ji = model.joint_index(j)?;
-                fit.joints.get(ji)?.centres.get(t).copied().flatten()
-            }
-            AnatomicalPoint::Marker(m) => {
-                let i = trial.markers.index_of(m)?;
-                trial.markers.get(t, i)
-            }
-            AnatomicalPoint::Mid(ms) => {
-                let mut sum = Vector3::zeros();
-                for m in ms {
-                    sum += trial.markers.get(t, trial.markers.index_of(m)?)?;
-                }
-                Some(sum / ms.len() as f64)
-            }
-        }
+    // Indices resolved once: a joint's centres, or the markers (all present in the trial).
+    let joint = match p {
+        AnatomicalPoint::Joint(j) => model.joint_index(j).and_then(|ji| fit.joints.get(ji)),
+        _ => None,
     };
+    let markers: Option<Vec<usize>> = p
+        .markers()
+        .iter()
+        .map(|m| trial.markers.index_of(m))
+        .collect();
+    let global = |t: usize| -> Option<Vector3<f64>> {
+        if let Some(j) = joint {
+            return j.centres.get(t).copied().flatten();
+        }
+        let ms = markers.as_ref().filter(|m| !m.is_empty())?;
+        let mut sum = Vector3::zeros();
+        for &i in ms {
+            sum += trial.markers.get(t, i)?;
+        }
+        Some(sum / ms.len() as f64)
+    };
+    // The point is fixed in the segment: a mean over at most about 2000 frames spread over
+    // the trial is as good as one over all of them.
+    let stride = (n / 2000).max(1);
     let mut sum = Vector3::zeros();
     let mut k = 0usize;
-    for t in 0..n {
+    for t in (0..n).step_by(stride) {
         if let (Some(pose), Some(g)) = (pose_at(kin, s, t), global(t)) {
             sum += pose.local(&g);
             k += 1;
@@ -449,16 +457,14 @@ pub fn inverse_dynamics(
     }
     check_mass(trial, opts)?;
     let inertia = segment_inertias(trial, model, fit, kin, opts.body_mass_kg)?;
-    let states: Vec<Vec<Option<BodyState>>> = (0..model.segments.len())
-        .map(|s| {
-            let com = inertia[s].as_ref().map_or(Vector3::zeros(), |i| i.com());
-            let poses: Vec<Option<Pose>> = (0..n).map(|t| pose_at(kin, s, t)).collect();
-            segment_states(&poses, &com, trial.point_rate_hz)
-        })
-        .collect();
     let chain = Chain {
         inertia,
-        states,
+        motion: Motion::Poses {
+            poses: (0..model.segments.len())
+                .map(|s| std::borrow::Cow::Borrowed(anatomical_poses(kin, s)))
+                .collect(),
+            rate_hz: trial.point_rate_hz,
+        },
         centres: joint_centres(model, fit, kin),
         leg_lengths: model
             .joints
@@ -472,7 +478,11 @@ pub fn inverse_dynamics(
 /// Each joint's centre per frame (m, lab): Step 2's, or the regression's where the model uses
 /// it for the anatomical frames (`centre = "regression"`), so that the moments are about the
 /// centre the angles and frames use.
-pub fn joint_centres(model: &Model, fit: &Fit, kin: &Kinematics) -> Vec<Vec<Option<Vector3<f64>>>> {
+pub fn joint_centres<'a>(
+    model: &Model,
+    fit: &'a Fit,
+    kin: &Kinematics,
+) -> Vec<std::borrow::Cow<'a, [Option<Vector3<f64>>]>> {
     model
         .joints
         .iter()
@@ -485,14 +495,16 @@ pub fn joint_centres(model: &Model, fit: &Fit, kin: &Kinematics) -> Vec<Vec<Opti
             {
                 Some(r) => {
                     let local = Vector3::from(r.centre_parent_m);
-                    (0..fit.n_frames)
-                        .map(|t| {
-                            crate::estimate::fit::link_pose(fit, j.parent, t)
-                                .map(|p| p.transform(&local))
-                        })
-                        .collect()
+                    std::borrow::Cow::Owned(
+                        (0..fit.n_frames)
+                            .map(|t| {
+                                crate::estimate::fit::link_pose(fit, j.parent, t)
+                                    .map(|p| p.transform(&local))
+                            })
+                            .collect(),
+                    )
                 }
-                None => fit.joints[ji].centres.clone(),
+                None => std::borrow::Cow::Borrowed(fit.joints[ji].centres.as_slice()),
             }
         })
         .collect()
@@ -511,17 +523,61 @@ fn check_mass(trial: &Trial, opts: &DynamicsOptions) -> Result<(), DynamicsError
     }
 }
 
+/// How the segments move: known states, or poses that [`motion::state_at`] differentiates frame
+/// by frame (nothing per segment and frame is stored beyond the poses themselves).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Motion<'a> {
+    /// Per segment, its states per frame (lab).
+    States(Vec<Vec<Option<BodyState>>>),
+    /// Per segment, its poses per frame (the frames its inertial parameters are expressed in),
+    /// at `rate_hz`.
+    Poses {
+        /// The poses.
+        poses: Vec<std::borrow::Cow<'a, [Option<Pose>]>>,
+        /// Frame rate (Hz).
+        rate_hz: f64,
+    },
+}
+
+impl Motion<'_> {
+    fn frames(&self) -> Vec<usize> {
+        match self {
+            Motion::States(s) => s.iter().map(|v| v.len()).collect(),
+            Motion::Poses { poses, .. } => poses.iter().map(|v| v.len()).collect(),
+        }
+    }
+
+    /// Segment `s`'s state in frame `t`, its centre of mass at `com` in its frame.
+    #[inline]
+    fn state(&self, s: usize, t: usize, com: &Vector3<f64>) -> Option<BodyState> {
+        match self {
+            Motion::States(v) => v[s][t],
+            Motion::Poses { poses, rate_hz } => {
+                let p = &poses[s];
+                motion::state_at(|k| p[k], p.len(), com, t, 1.0 / rate_hz)
+            }
+        }
+    }
+
+    fn pose_or_state_rotation(&self, s: usize, t: usize) -> Option<Matrix3<f64>> {
+        match self {
+            Motion::States(v) => v[s][t].map(|x| x.rotation),
+            Motion::Poses { poses, .. } => poses[s][t].map(|p| p.rotation),
+        }
+    }
+}
+
 /// The chain's data Newton–Euler runs on, however obtained: from a fit ([`inverse_dynamics`]),
 /// or from known poses or states (simulations, tests).
 #[derive(Debug, Clone, PartialEq)]
-pub struct Chain {
-    /// Per segment, its inertial parameters (in the frames of `states`); required below the
+pub struct Chain<'a> {
+    /// Per segment, its inertial parameters (in the frames of `motion`); required below the
     /// root.
     pub inertia: Vec<Option<SegmentInertia>>,
-    /// Per segment, its states per frame ([`segment_states`] of its poses).
-    pub states: Vec<Vec<Option<BodyState>>>,
+    /// How the segments move.
+    pub motion: Motion<'a>,
     /// Per joint, its centre per frame (m, lab).
-    pub centres: Vec<Vec<Option<Vector3<f64>>>>,
+    pub centres: Vec<std::borrow::Cow<'a, [Option<Vector3<f64>>]>>,
     /// Per joint, the thigh plus shank length (m) of its leg.
     pub leg_lengths: Vec<Option<f64>>,
 }
@@ -532,7 +588,7 @@ pub struct Chain {
 pub fn solve(
     trial: &Trial,
     model: &Model,
-    chain: Chain,
+    chain: Chain<'_>,
     reactions: Vec<GroundReaction>,
     opts: &DynamicsOptions,
 ) -> Result<Dynamics, DynamicsError> {
@@ -542,14 +598,16 @@ pub fn solve(
     let m_body = opts.body_mass_kg;
     let Chain {
         inertia,
-        states,
+        motion,
         centres,
         leg_lengths,
     } = chain;
+    let motion_frames = motion.frames();
     if inertia.len() != model.segments.len()
-        || states.len() != model.segments.len()
+        || motion_frames.len() != model.segments.len()
         || centres.len() != model.joints.len()
-        || states.iter().any(|s| s.len() != n)
+        || leg_lengths.len() != model.joints.len()
+        || motion_frames.iter().any(|&k| k != n)
         || centres.iter().any(|c| c.len() != n)
         || reactions.iter().any(|r| r.force.len() != n)
     {
@@ -614,25 +672,17 @@ pub fn solve(
         manual.push((ri, Some(seg)));
     }
     let contacts = assign_contacts(model, trial, &reactions, &manual, &opts.assign);
-    let mut external: Vec<Vec<Option<Wrench>>> =
-        vec![vec![Some(Wrench::zero()); n]; model.segments.len()];
+    // Per segment, the intervals of frames in which a ground reaction is added to it
+    // (`Some(reaction)`) or its load is unknown (`None`).
+    let mut intervals: Vec<Vec<(usize, usize, Option<usize>)>> = vec![Vec::new(); model.segments.len()];
     for c in &contacts {
         let r = &reactions[c.reaction];
         if let Some(s) = c.segment {
-            for t in c.first..=c.last {
-                if let Some(w) = external[s][t].as_mut() {
-                    *w += Wrench {
-                        force: r.force[t],
-                        moment: r.moment[t],
-                    };
-                }
-            }
+            intervals[s].push((c.first, c.last, Some(c.reaction)));
         }
         if let Decision::Excluded { reason, feet } = &c.decision {
             for &f in feet {
-                for t in c.first..=c.last {
-                    external[f][t] = None;
-                }
+                intervals[f].push((c.first, c.last, None));
             }
             warnings.push(format!(
                 "{} contact in frames {}-{} excluded: {reason}{}",
@@ -655,15 +705,16 @@ pub fn solve(
     }
 
     for (f, a, b) in assign::feet_off_plates(model, trial, &reactions, &contacts, &opts.assign) {
-        for w in external[f].iter_mut().take(b + 1).skip(a) {
-            *w = None;
-        }
+        intervals[f].push((a, b, None));
         warnings.push(format!(
             "{} is on the ground off the force plates in frames {}-{} (its ground reaction is not measured): the joint moments of its leg are missing there",
             model.segments[f].name,
             trial.first_frame as usize + a,
             trial.first_frame as usize + b
         ));
+    }
+    for iv in intervals.iter_mut() {
+        iv.sort_by_key(|i| i.0);
     }
 
     // Gravity.
@@ -677,8 +728,8 @@ pub fn solve(
             if up.norm() == 0.0 {
                 // No ground reaction: the root segment's mean proximal (y) axis.
                 for t in 0..n {
-                    if let Some(p) = states[0][t] {
-                        up += p.rotation.column(1);
+                    if let Some(p) = motion.pose_or_state_rotation(0, t) {
+                        up += p.column(1);
                     }
                 }
                 warnings.push(
@@ -693,83 +744,124 @@ pub fn solve(
         }
     };
 
-    // Newton–Euler.
-    let bodies: Vec<Body> = (0..model.segments.len())
+    // Newton–Euler, frame by frame: states, external loads, joint loads, resolution.
+    let n_seg = model.segments.len();
+    let n_joints = model.joints.len();
+    let bodies: Vec<Body> = (0..n_seg)
         .map(|s| Body {
             proximal_joint: model.joint_to_parent(s),
             mass_kg: inertia[s].as_ref().map_or(0.0, |i| i.mass_kg),
             inertia_local: inertia[s].as_ref().map_or(Matrix3::zeros(), |i| i.tensor()),
         })
         .collect();
+    let coms: Vec<Vector3<f64>> = inertia
+        .iter()
+        .map(|i| i.as_ref().map_or(Vector3::zeros(), |i| i.com()))
+        .collect();
     let joint_parent: Vec<usize> = model.joints.iter().map(|j| j.parent).collect();
-    let loads = newton_euler::joint_loads(
-        &newton_euler::Inputs {
-            bodies: &bodies,
-            joint_parent: &joint_parent,
-            states: &states,
-            centres: &centres,
-            external: &external,
-            gravity,
-        },
-        n,
-    );
-
-    // Resolution, clinical columns, power.
-    let joints = model
+    let mut joints: Vec<JointDynamics> = model
         .joints
         .iter()
         .enumerate()
-        .map(|(ji, j)| {
-            let mut force = Vec::with_capacity(n);
-            let mut moment = Vec::with_capacity(n);
-            let mut power = Vec::with_capacity(n);
-            let mut clinical = Vec::with_capacity(n);
-            for t in 0..n {
-                let (sp, sc) = (states[j.parent][t], states[j.child][t]);
-                match (loads[ji][t], sp, sc) {
-                    (Some(l), Some(p), Some(c)) => {
-                        let axes = jcs_axes(&p.rotation, &c.rotation, opts.sequence);
-                        let proj = |v: &Vector3<f64>| {
-                            Vector3::new(v.dot(&axes[0]), v.dot(&axes[1]), v.dot(&axes[2]))
-                        };
-                        let (f, m) = match opts.moments_in {
-                            MomentFrame::Lab => (l.force, l.moment),
-                            MomentFrame::Proximal => {
-                                (p.rotation.tr_mul(&l.force), p.rotation.tr_mul(&l.moment))
-                            }
-                            MomentFrame::Distal => {
-                                (c.rotation.tr_mul(&l.force), c.rotation.tr_mul(&l.moment))
-                            }
-                            MomentFrame::Jcs => (proj(&l.force), proj(&l.moment)),
-                        };
-                        force.push(Some(f));
-                        moment.push(Some(m));
-                        power.push(Some(l.moment.dot(&(c.omega - p.omega))));
-                        clinical.push(j.kind.map(|k| clinical_moments(k, j.side, &proj(&l.moment))));
+        .map(|(ji, j)| JointDynamics {
+            name: j.name.clone(),
+            parent: j.parent,
+            child: j.child,
+            kind: j.kind,
+            side: j.side,
+            lab: Vec::with_capacity(n),
+            force: Vec::with_capacity(n),
+            moment: Vec::with_capacity(n),
+            power: Vec::with_capacity(n),
+            clinical: if j.kind.is_some() {
+                Vec::with_capacity(n)
+            } else {
+                Vec::new()
+            },
+            leg_length_m: leg_lengths[ji],
+        })
+        .collect();
+    let mut scratch = newton_euler::Scratch::new(n_seg, n_joints);
+    let mut states_t: Vec<Option<BodyState>> = vec![None; n_seg];
+    let mut centres_t: Vec<Option<Vector3<f64>>> = vec![None; n_joints];
+    let mut external_t: Vec<Option<Wrench>> = vec![None; n_seg];
+    let mut cursor = vec![0usize; n_seg];
+    let mut active: Vec<Vec<(usize, Option<usize>)>> = vec![Vec::new(); n_seg];
+    for t in 0..n {
+        for s in 0..n_seg {
+            states_t[s] = motion.state(s, t, &coms[s]);
+            // The intervals that start by t, less those that ended before it.
+            let iv = &intervals[s];
+            while cursor[s] < iv.len() && iv[cursor[s]].0 <= t {
+                active[s].push((iv[cursor[s]].1, iv[cursor[s]].2));
+                cursor[s] += 1;
+            }
+            active[s].retain(|a| a.0 >= t);
+            let mut w = Some(Wrench::zero());
+            for &(_, r) in &active[s] {
+                match (r, w.as_mut()) {
+                    (Some(r), Some(w)) => {
+                        *w += Wrench {
+                            force: reactions[r].force[t],
+                            moment: reactions[r].moment[t],
+                        }
                     }
-                    _ => {
-                        force.push(None);
-                        moment.push(None);
-                        power.push(None);
-                        clinical.push(None);
+                    (None, _) => w = None,
+                    _ => {}
+                }
+            }
+            external_t[s] = w;
+        }
+        for j in 0..n_joints {
+            centres_t[j] = centres[j][t];
+        }
+        newton_euler::frame_loads(
+            &bodies,
+            &joint_parent,
+            &states_t,
+            &centres_t,
+            &external_t,
+            &gravity,
+            &mut scratch,
+        );
+        for (ji, (j, jd)) in model.joints.iter().zip(joints.iter_mut()).enumerate() {
+            let load = scratch.loads[ji];
+            jd.lab.push(load);
+            match (load, states_t[j.parent], states_t[j.child]) {
+                (Some(l), Some(p), Some(c)) => {
+                    let axes = jcs_axes(&p.rotation, &c.rotation, opts.sequence);
+                    let proj = |v: &Vector3<f64>| {
+                        Vector3::new(v.dot(&axes[0]), v.dot(&axes[1]), v.dot(&axes[2]))
+                    };
+                    let (f, m) = match opts.moments_in {
+                        MomentFrame::Lab => (l.force, l.moment),
+                        MomentFrame::Proximal => {
+                            (p.rotation.tr_mul(&l.force), p.rotation.tr_mul(&l.moment))
+                        }
+                        MomentFrame::Distal => {
+                            (c.rotation.tr_mul(&l.force), c.rotation.tr_mul(&l.moment))
+                        }
+                        MomentFrame::Jcs => (proj(&l.force), proj(&l.moment)),
+                    };
+                    jd.force.push(Some(f));
+                    jd.moment.push(Some(m));
+                    jd.power.push(Some(l.moment.dot(&(c.omega - p.omega))));
+                    if let Some(k) = j.kind {
+                        jd.clinical
+                            .push(Some(clinical_moments(k, j.side, &proj(&l.moment))));
+                    }
+                }
+                _ => {
+                    jd.force.push(None);
+                    jd.moment.push(None);
+                    jd.power.push(None);
+                    if j.kind.is_some() {
+                        jd.clinical.push(None);
                     }
                 }
             }
-            JointDynamics {
-                name: j.name.clone(),
-                parent: j.parent,
-                child: j.child,
-                kind: j.kind,
-                side: j.side,
-                lab: loads[ji].clone(),
-                force,
-                moment,
-                power,
-                clinical,
-                leg_length_m: leg_lengths[ji],
-            }
-        })
-        .collect();
+        }
+    }
 
     let weighed = weigh(&reactions, &contacts, model, trial.point_rate_hz, gravity.norm());
     match weighed {
@@ -790,7 +882,6 @@ pub fn solve(
         moments_in: opts.moments_in,
         sequence: opts.sequence,
         inertia,
-        states,
         reactions,
         contacts,
         joints,

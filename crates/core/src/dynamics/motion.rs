@@ -62,52 +62,102 @@ fn sample(p: &Pose, com_local: &Vector3<f64>) -> Sample {
     ]
 }
 
+/// The stencil for frame `t` given how many consecutive poses precede it (`left`, counted up
+/// to 3) and follow it (`right`, up to 3) in its run: `(offsets, first-derivative weights,
+/// second-derivative weights)`, `None` when the run is shorter than four poses.
 #[inline]
-fn combine(x: &[Sample], idx: [usize; 5], w: [f64; 5], k: f64) -> Sample {
-    let mut out = [0.0; 12];
-    for j in 0..5 {
-        if w[j] == 0.0 {
-            continue;
-        }
-        let s = &x[idx[j]];
-        let wj = w[j] * k;
-        for c in 0..12 {
-            out[c] += wj * s[c];
-        }
+fn stencil(left: usize, right: usize) -> Option<([isize; 5], [f64; 5], [f64; 5])> {
+    if left + right + 1 < 4 {
+        return None;
     }
-    out
-}
-
-/// First and second derivatives of sample `i` of a run `x` (len ≥ 4) with step `h`.
-#[inline]
-fn derivatives(x: &[Sample], i: usize, h: f64) -> (Sample, Sample) {
-    let n = x.len();
-    let (k1, k2) = (1.0 / h, 1.0 / (h * h));
-    if i >= 2 && i + 2 < n {
-        let idx = [i - 2, i - 1, i, i + 1, i + 2];
+    Some(if left >= 2 && right >= 2 {
         (
-            combine(x, idx, [1.0, -8.0, 0.0, 8.0, -1.0], k1 / 12.0),
-            combine(x, idx, [-1.0, 16.0, -30.0, 16.0, -1.0], k2 / 12.0),
+            [-2, -1, 0, 1, 2],
+            [1.0 / 12.0, -8.0 / 12.0, 0.0, 8.0 / 12.0, -1.0 / 12.0],
+            [-1.0 / 12.0, 16.0 / 12.0, -30.0 / 12.0, 16.0 / 12.0, -1.0 / 12.0],
         )
-    } else if i >= 1 && i + 1 < n {
-        let idx = [i - 1, i, i + 1, i, i];
+    } else if left >= 1 && right >= 1 {
         (
-            combine(x, idx, [-0.5, 0.0, 0.5, 0.0, 0.0], k1),
-            combine(x, idx, [1.0, -2.0, 1.0, 0.0, 0.0], k2),
+            [-1, 0, 1, 0, 0],
+            [-0.5, 0.0, 0.5, 0.0, 0.0],
+            [1.0, -2.0, 1.0, 0.0, 0.0],
         )
-    } else if i == 0 {
-        let idx = [0, 1, 2, 3, 0];
+    } else if left == 0 {
         (
-            combine(x, idx, [-1.5, 2.0, -0.5, 0.0, 0.0], k1),
-            combine(x, idx, [2.0, -5.0, 4.0, -1.0, 0.0], k2),
+            [0, 1, 2, 3, 0],
+            [-1.5, 2.0, -0.5, 0.0, 0.0],
+            [2.0, -5.0, 4.0, -1.0, 0.0],
         )
     } else {
-        let idx = [n - 1, n - 2, n - 3, n - 4, n - 1];
         (
-            combine(x, idx, [1.5, -2.0, 0.5, 0.0, 0.0], k1),
-            combine(x, idx, [2.0, -5.0, 4.0, -1.0, 0.0], k2),
+            [0, -1, -2, -3, 0],
+            [1.5, -2.0, 0.5, 0.0, 0.0],
+            [2.0, -5.0, 4.0, -1.0, 0.0],
         )
+    })
+}
+
+/// The state of a segment in frame `t` from its poses (`pose(k)`: the pose in frame `k` of
+/// `n`, or `None`), its centre of mass `com_local` in its frame (m) and the frame interval `h`
+/// (s): the module's stencils, chosen by the poses around `t` (never across a missing one).
+#[inline]
+pub fn state_at(
+    pose: impl Fn(usize) -> Option<Pose>,
+    n: usize,
+    com_local: &Vector3<f64>,
+    t: usize,
+    h: f64,
+) -> Option<BodyState> {
+    let p0 = pose(t)?;
+    let mut near: [Option<Pose>; 7] = [None; 7];
+    near[3] = Some(p0);
+    let mut left = 0;
+    while left < 3 && t > left {
+        match pose(t - left - 1) {
+            Some(p) => {
+                near[2 - left] = Some(p);
+                left += 1;
+            }
+            None => break,
+        }
     }
+    let mut right = 0;
+    while right < 3 && t + right + 1 < n {
+        match pose(t + right + 1) {
+            Some(p) => {
+                near[4 + right] = Some(p);
+                right += 1;
+            }
+            None => break,
+        }
+    }
+    let (off, w1, w2) = stencil(left, right)?;
+    let (k1, k2) = (1.0 / h, 1.0 / (h * h));
+    let mut d1 = [0.0; 12];
+    let mut d2 = [0.0; 12];
+    for j in 0..5 {
+        if w1[j] == 0.0 && w2[j] == 0.0 {
+            continue;
+        }
+        let p = near[(3 + off[j]) as usize]?;
+        let s = sample(&p, com_local);
+        let (a, b) = (w1[j] * k1, w2[j] * k2);
+        for c in 0..12 {
+            d1[c] += a * s[c];
+            d2[c] += b * s[c];
+        }
+    }
+    let s = sample(&p0, com_local);
+    let a = p0.rotation;
+    let ad = Matrix3::from_column_slice(&d1[..9]);
+    let add = Matrix3::from_column_slice(&d2[..9]);
+    Some(BodyState {
+        rotation: a,
+        com: Vector3::new(s[9], s[10], s[11]),
+        com_acc: Vector3::new(d2[9], d2[10], d2[11]),
+        omega: vee_skew(&(ad * a.transpose())),
+        alpha: vee_skew(&(add * a.transpose())),
+    })
 }
 
 /// The states of one segment over a trial: poses (anatomical frames, lab, m) per frame,
@@ -120,41 +170,9 @@ pub fn segment_states(
 ) -> Vec<Option<BodyState>> {
     let h = 1.0 / rate_hz;
     let n = poses.len();
-    let mut out = vec![None; n];
-    let mut run: Vec<Sample> = Vec::new();
-    let mut t = 0;
-    while t < n {
-        if poses[t].is_none() {
-            t += 1;
-            continue;
-        }
-        let start = t;
-        run.clear();
-        while t < n {
-            match &poses[t] {
-                Some(p) => run.push(sample(p, com_local)),
-                None => break,
-            }
-            t += 1;
-        }
-        if run.len() < 4 {
-            continue;
-        }
-        for (i, s) in run.iter().enumerate() {
-            let (d1, d2) = derivatives(&run, i, h);
-            let a = Matrix3::from_column_slice(&s[..9]);
-            let ad = Matrix3::from_column_slice(&d1[..9]);
-            let add = Matrix3::from_column_slice(&d2[..9]);
-            out[start + i] = Some(BodyState {
-                rotation: a,
-                com: Vector3::new(s[9], s[10], s[11]),
-                com_acc: Vector3::new(d2[9], d2[10], d2[11]),
-                omega: vee_skew(&(ad * a.transpose())),
-                alpha: vee_skew(&(add * a.transpose())),
-            });
-        }
-    }
-    out
+    (0..n)
+        .map(|t| state_at(|k| poses[k], n, com_local, t, h))
+        .collect()
 }
 
 #[cfg(test)]

@@ -97,49 +97,98 @@ pub struct Inputs<'a> {
 /// Joint loads per joint per frame (see the module documentation). `n_frames` frames.
 pub fn joint_loads(inp: &Inputs, n_frames: usize) -> Vec<Vec<Option<JointLoad>>> {
     let n_joints = inp.joint_parent.len();
-    let mut out: Vec<Vec<Option<JointLoad>>> = vec![Vec::with_capacity(n_frames); n_joints];
-    // Per frame: each joint's load, and per segment the sum over its children of
-    // (F_k, M_k + r_k × F_k), i.e. the children's loads as a wrench about the origin, and
-    // whether any is missing.
     let n_seg = inp.bodies.len();
-    let mut frame_loads: Vec<Option<JointLoad>> = vec![None; n_joints];
-    let mut child_sum: Vec<Wrench> = vec![Wrench::zero(); n_seg];
-    let mut child_missing: Vec<bool> = vec![false; n_seg];
+    let mut out: Vec<Vec<Option<JointLoad>>> = vec![Vec::with_capacity(n_frames); n_joints];
+    let mut scratch = Scratch::new(n_seg, n_joints);
+    let mut states = vec![None; n_seg];
+    let mut centres = vec![None; n_joints];
+    let mut external = vec![None; n_seg];
     for t in 0..n_frames {
-        child_sum.iter_mut().for_each(|w| *w = Wrench::zero());
-        child_missing.iter_mut().for_each(|m| *m = false);
-        for s in (0..n_seg).rev() {
-            let b = &inp.bodies[s];
-            let Some(j) = b.proximal_joint else { continue };
-            let load = if child_missing[s] {
-                None
-            } else {
-                match (
-                    inp.states[s][t].as_ref(),
-                    inp.centres[j][t].as_ref(),
-                    inp.external[s][t].as_ref(),
-                ) {
-                    (Some(st), Some(rj), Some(ext)) => {
-                        Some(solve(b, st, rj, &child_sum[s], ext, &inp.gravity))
-                    }
-                    _ => None,
-                }
-            };
-            frame_loads[j] = load;
-            let p = inp.joint_parent[j];
-            match (load, inp.centres[j][t]) {
-                (Some(l), Some(rj)) => {
-                    child_sum[p].force += l.force;
-                    child_sum[p].moment += l.moment + rj.cross(&l.force);
-                }
-                _ => child_missing[p] = true,
-            }
+        for s in 0..n_seg {
+            states[s] = inp.states[s][t];
+            external[s] = inp.external[s][t];
         }
-        for (o, l) in out.iter_mut().zip(&frame_loads) {
+        for j in 0..n_joints {
+            centres[j] = inp.centres[j][t];
+        }
+        frame_loads(
+            inp.bodies,
+            inp.joint_parent,
+            &states,
+            &centres,
+            &external,
+            &inp.gravity,
+            &mut scratch,
+        );
+        for (o, l) in out.iter_mut().zip(&scratch.loads) {
             o.push(*l);
         }
     }
     out
+}
+
+/// Work space of [`frame_loads`], reused from frame to frame.
+#[derive(Debug, Clone)]
+pub struct Scratch {
+    /// The joint loads of the last frame solved, per joint.
+    pub loads: Vec<Option<JointLoad>>,
+    child_sum: Vec<Wrench>,
+    child_missing: Vec<bool>,
+}
+
+impl Scratch {
+    /// For `n_seg` segments and `n_joints` joints.
+    pub fn new(n_seg: usize, n_joints: usize) -> Scratch {
+        Scratch {
+            loads: vec![None; n_joints],
+            child_sum: vec![Wrench::zero(); n_seg],
+            child_missing: vec![false; n_seg],
+        }
+    }
+}
+
+/// The joint loads of one frame into `scratch.loads`: per segment its state and external
+/// wrench (`None`: unknown), per joint its centre (m, lab).
+#[inline]
+pub fn frame_loads(
+    bodies: &[Body],
+    joint_parent: &[usize],
+    states: &[Option<BodyState>],
+    centres: &[Option<Vector3<f64>>],
+    external: &[Option<Wrench>],
+    gravity: &Vector3<f64>,
+    scratch: &mut Scratch,
+) {
+    // Per segment, the sum over its children of (F_k, M_k + r_k × F_k), i.e. the children's
+    // loads as a wrench about the origin, and whether any is missing.
+    scratch
+        .child_sum
+        .iter_mut()
+        .for_each(|w| *w = Wrench::zero());
+    scratch.child_missing.iter_mut().for_each(|m| *m = false);
+    for s in (0..bodies.len()).rev() {
+        let b = &bodies[s];
+        let Some(j) = b.proximal_joint else { continue };
+        let load = if scratch.child_missing[s] {
+            None
+        } else {
+            match (states[s].as_ref(), centres[j].as_ref(), external[s].as_ref()) {
+                (Some(st), Some(rj), Some(ext)) => {
+                    Some(solve(b, st, rj, &scratch.child_sum[s], ext, gravity))
+                }
+                _ => None,
+            }
+        };
+        scratch.loads[j] = load;
+        let p = joint_parent[j];
+        match (load, centres[j]) {
+            (Some(l), Some(rj)) => {
+                scratch.child_sum[p].force += l.force;
+                scratch.child_sum[p].moment += l.moment + rj.cross(&l.force);
+            }
+            _ => scratch.child_missing[p] = true,
+        }
+    }
 }
 
 /// One segment's proximal joint load. `children` holds Σ_k F_k and Σ_k (M_k + r_k × F_k).

@@ -724,10 +724,17 @@ pub fn simulate_contact(opts: &ContactOptions) -> Result<ContactSimulation, SimE
     {
         return bad("channel noise and offset must be finite (noise ≥ 0)".into());
     }
-    let Simulation { mut trial, truth } = simulate(&SimOptions {
+    // With `walk.truth_per_frame = false` (long trials), the per-frame truth (states, loads)
+    // is left empty; the trial is the same.
+    let keep = opts.walk.truth_per_frame;
+    let Simulation { mut trial, truth } = simulate(&opts.walk)?;
+    let first_pose = simulate(&SimOptions {
+        frames: 1,
         truth_per_frame: true,
+        gaps: 0,
         ..opts.walk.clone()
-    })?;
+    })?
+    .truth;
     let wo = &opts.walk;
     let n = wo.frames;
     let rate = wo.rate_hz;
@@ -746,7 +753,7 @@ pub fn simulate_contact(opts: &ContactOptions) -> Result<ContactSimulation, SimE
     }
     let walk = Walk {
         opts: wo.clone(),
-        z0: truth.segments[0].origin_m[0][2] - 0.02,
+        z0: first_pose.segments[0].origin_m[0][2] - 0.02,
         hip: Vector3::from(truth.joints[0].in_parent_m),
         knee: Vector3::from(truth.joints[1].in_parent_m),
         ankle: Vector3::from(truth.joints[2].in_parent_m),
@@ -824,7 +831,7 @@ pub fn simulate_contact(opts: &ContactOptions) -> Result<ContactSimulation, SimE
         let mut force = Vec::with_capacity(n);
         let mut cop = Vec::with_capacity(n);
         let mut free = Vec::with_capacity(n);
-        for f in 0..n {
+        for f in 0..if keep { n } else { 0 } {
             match load(f as f64 / rate) {
                 Some((fo, p, tz)) => {
                     force.push(arr(&fo));
@@ -870,7 +877,7 @@ pub fn simulate_contact(opts: &ContactOptions) -> Result<ContactSimulation, SimE
         })
         .collect();
     let locals = [walk.hip, walk.knee, walk.ankle];
-    for f in 0..n {
+    for f in 0..if keep { n } else { 0 } {
         let t = f as f64 / rate;
         let bones = walk.bones(t);
         let mut st = [(Vector3::zeros(), Vector3::zeros(), Vector3::zeros(), Vector3::zeros(), Matrix3::zeros()); 4];

@@ -9,10 +9,21 @@
 //! The trial's analog channels, force platforms, events and preserved parameters are passed
 //! through unchanged: [`linkfit_io::c3d::write_with_parameters`] rewrites only the parameters that describe the
 //! points.
+//!
+//! With inverse dynamics ([`add_dynamics_points`]), joint moments and powers are added as points
+//! named as Plug-in Gait names them (`RHipMoment`, `LKneePower`, …; R/L from the joint's side,
+//! Hip/Knee/Ankle from its kind): a moment point holds the clinical moments per kg — x the
+//! flexion (ankle: dorsiflexion), y the adduction (inversion), z the internal rotation moment,
+//! positive in the direction that increases the angle of that name (linkfit's sign: a knee
+//! extensor moment is negative, where Plug-in Gait makes it positive) — in N·(the file's length
+//! unit)/kg, N·mm/kg in a millimetre file as Plug-in Gait writes them; a power point holds the
+//! joint power in W/kg in z (x and y zero).
 
 use std::path::Path;
 
+use linkfit_core::dynamics::Dynamics;
 use linkfit_core::estimate::Fit;
+use linkfit_data::model::{JointKind, Side};
 use linkfit_data::trial::Trial;
 use linkfit_io::{Error, ErrorKind};
 
@@ -65,5 +76,62 @@ pub fn write(
     parameters: Option<&linkfit_io::c3d::Parameters>,
 ) -> Result<(), Error> {
     let out = trial_with_fit(trial, fit).map_err(|m| Error::new(path, ErrorKind::Unwritable(m)))?;
+    linkfit_io::c3d::write_with_parameters(path, &out, parameters)
+}
+
+/// The Plug-in Gait point names of a joint's moment and power: `RHipMoment`, `RHipPower`.
+pub fn pig_names(kind: JointKind, side: Side) -> (String, String) {
+    let s = match side {
+        Side::Right => "R",
+        Side::Left => "L",
+    };
+    let k = match kind {
+        JointKind::Hip => "Hip",
+        JointKind::Knee => "Knee",
+        JointKind::Ankle => "Ankle",
+    };
+    (format!("{s}{k}Moment"), format!("{s}{k}Power"))
+}
+
+/// Appends the joint moments and powers of `d` to `out` as points (see the module
+/// documentation). Joints without a kind are skipped.
+pub fn add_dynamics_points(out: &mut Trial, d: &Dynamics) {
+    let per_kg = 1.0 / d.body_mass_kg;
+    // The writer scales points from metres to the file's unit: a moment in N·m/kg becomes
+    // N·(unit)/kg; a power is pre-divided so that it arrives in W/kg.
+    let power_scale = out.units.to_metres();
+    for j in &d.joints {
+        let Some(kind) = j.kind else { continue };
+        let (m_name, p_name) = pig_names(kind, j.side);
+        let moment: Vec<_> = j
+            .clinical
+            .iter()
+            .map(|c| c.map(|c| nalgebra::Vector3::new(c[0], c[1], c[2]) * per_kg))
+            .collect();
+        let power: Vec<_> = j
+            .power
+            .iter()
+            .map(|p| p.map(|p| nalgebra::Vector3::new(0.0, 0.0, p * per_kg * power_scale)))
+            .collect();
+        let label = unique_label(out, &m_name);
+        out.markers.push_marker(label, &moment);
+        let label = unique_label(out, &p_name);
+        out.markers.push_marker(label, &power);
+    }
+}
+
+/// [`write`], with the joint moments and powers of `dynamics` added when given.
+pub fn write_with_dynamics(
+    path: &Path,
+    trial: &Trial,
+    fit: &Fit,
+    dynamics: Option<&Dynamics>,
+    parameters: Option<&linkfit_io::c3d::Parameters>,
+) -> Result<(), Error> {
+    let mut out =
+        trial_with_fit(trial, fit).map_err(|m| Error::new(path, ErrorKind::Unwritable(m)))?;
+    if let Some(d) = dynamics {
+        add_dynamics_points(&mut out, d);
+    }
     linkfit_io::c3d::write_with_parameters(path, &out, parameters)
 }

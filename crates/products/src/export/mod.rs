@@ -3,6 +3,7 @@
 //! - [`mot`]: joint angles as an OpenSim Storage `.mot` (degrees, `inDegrees=yes`);
 //! - [`c3d`]: the input trial with the joint centres and v-markers added as points;
 //! - [`bvh`]: the link tree as a BVH skeleton with its motion;
+//! - [`sto`]: with inverse dynamics, the joint moments as OpenSim's `inverse_dynamics.sto`;
 //! - the v-markers and joint centres as OpenSim-readable `.trc` are part of every fit's output
 //!   folder (`vmarkers.trc`, `joint_centres.trc`, see [`crate::output`]).
 //!
@@ -23,6 +24,7 @@ pub mod angles;
 pub mod bvh;
 pub mod c3d;
 pub mod mot;
+pub mod sto;
 
 use std::path::{Path, PathBuf};
 
@@ -38,23 +40,31 @@ pub enum ExportFormat {
     C3d,
     /// `fit.bvh`: the link tree as a BVH skeleton.
     Bvh,
+    /// `inverse_dynamics.sto`: the joint moments in OpenSim's layout (with inverse dynamics).
+    Sto,
 }
 
 /// A format name that is not `mot`, `c3d` or `bvh`.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("unknown export format {0:?} (expected mot, c3d or bvh)")]
+#[error("unknown export format {0:?} (expected mot, c3d, bvh or sto)")]
 pub struct UnknownFormat(pub String);
 
 impl ExportFormat {
     /// Every format, in the order [`write_exports`] writes them.
-    pub const ALL: [ExportFormat; 3] = [ExportFormat::Mot, ExportFormat::C3d, ExportFormat::Bvh];
+    pub const ALL: [ExportFormat; 4] = [
+        ExportFormat::Mot,
+        ExportFormat::C3d,
+        ExportFormat::Bvh,
+        ExportFormat::Sto,
+    ];
 
-    /// `mot`, `c3d` or `bvh`.
+    /// `mot`, `c3d`, `bvh` or `sto`.
     pub fn as_str(self) -> &'static str {
         match self {
             ExportFormat::Mot => "mot",
             ExportFormat::C3d => "c3d",
             ExportFormat::Bvh => "bvh",
+            ExportFormat::Sto => "sto",
         }
     }
 
@@ -64,6 +74,7 @@ impl ExportFormat {
             ExportFormat::Mot => "angles.mot",
             ExportFormat::C3d => "fit.c3d",
             ExportFormat::Bvh => "fit.bvh",
+            ExportFormat::Sto => "inverse_dynamics.sto",
         }
     }
 
@@ -97,8 +108,10 @@ impl ExportFormat {
 /// Writes the chosen exports of the fitted trial `f` into `dir` (which must exist) and returns
 /// the paths written: the `.mot` of its joint angles (clinical, of the anatomical frames, when
 /// `f` has kinematics), the trial with the fit added as C3D, the BVH with
-/// [`bvh::BvhOptions::default`] (centimetres, the vertical detected from the fit).
-/// `c3d_parameters`, the parameter section of the trial's C3D file, is preserved in `fit.c3d`.
+/// [`bvh::BvhOptions::default`] (centimetres, the vertical detected from the fit), and with
+/// inverse dynamics the joint moments as `inverse_dynamics.sto` (and as points of `fit.c3d`);
+/// `sto` is skipped for a fit without dynamics. `c3d_parameters`, the parameter section of the
+/// trial's C3D file, is preserved in `fit.c3d`.
 pub fn write_exports(
     dir: &Path,
     f: &Fitted,
@@ -110,8 +123,18 @@ pub fn write_exports(
         let path = dir.join(format.file_name());
         match format {
             ExportFormat::Mot => mot::write(&path, &f.fit, f.kinematics.as_ref())?,
-            ExportFormat::C3d => c3d::write(&path, &f.trial, &f.fit, c3d_parameters)?,
+            ExportFormat::C3d => c3d::write_with_dynamics(
+                &path,
+                &f.trial,
+                &f.fit,
+                f.dynamics.as_ref(),
+                c3d_parameters,
+            )?,
             ExportFormat::Bvh => bvh::write(&path, &f.fit, &bvh::BvhOptions::default())?,
+            ExportFormat::Sto => match &f.dynamics {
+                Some(d) => sto::write(&path, &f.fit, d)?,
+                None => continue,
+            },
         }
         written.push(path);
     }
@@ -128,7 +151,7 @@ mod tests {
             ExportFormat::parse_list(" BVH,mot ,mot").unwrap(),
             vec![ExportFormat::Mot, ExportFormat::Bvh]
         );
-        assert_eq!(ExportFormat::parse_list("all").unwrap().len(), 3);
+        assert_eq!(ExportFormat::parse_list("all").unwrap().len(), 4);
         assert_eq!(ExportFormat::parse_list("").unwrap(), vec![]);
         assert_eq!(
             ExportFormat::parse_list("mot,osim"),
