@@ -26,6 +26,20 @@ fn load_average() -> String {
         .unwrap_or_else(|_| "unknown".into())
 }
 
+/// This process's CPU time (user + system, s) from `/proc/self/stat`, 10 ms resolution: on a
+/// shared machine the wall time includes waiting for a core, the CPU time does not.
+fn cpu_seconds() -> f64 {
+    let s = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    let rest = s.rsplit(')').next().unwrap_or("");
+    let f: Vec<f64> = rest
+        .split_whitespace()
+        .skip(11)
+        .take(2)
+        .filter_map(|x| x.parse().ok())
+        .collect();
+    f.iter().sum::<f64>() / 100.0
+}
+
 fn trial(n: usize) -> linkfit::Trial {
     simulate_contact(&ContactOptions {
         walk: SimOptions {
@@ -49,8 +63,8 @@ fn main() {
     let model = linkfit::model::load("paper-right-leg").expect("model");
     println!("load average before: {}", load_average());
     println!(
-        "{:>9} {:>14} {:>14} {:>14}",
-        "frames", "dynamics s", "frames/s", "plates fr/s"
+        "{:>9} {:>12} {:>12} {:>16} {:>12}",
+        "frames", "dynamics s", "frames/s", "frames/CPU-s", "plates fr/s"
     );
     for &n in &sizes {
         let t = trial(n);
@@ -78,17 +92,21 @@ fn main() {
             .and_then(|v| v.parse().ok())
             .unwrap_or((2_000_000 / n).clamp(1, 20));
         let mut best = f64::INFINITY;
+        let mut cpu = 0.0;
         for _ in 0..reps {
             let r = reactions.clone();
+            let c0 = cpu_seconds();
             let t0 = Instant::now();
             let d = dynamics::inverse_dynamics(&t, &model, &f, &k, r, &opts).expect("dynamics");
             best = best.min(t0.elapsed().as_secs_f64());
+            cpu += cpu_seconds() - c0;
             assert_eq!(d.contacts.len(), 2);
             std::hint::black_box(d);
         }
         println!(
-            "{n:>9} {best:>14.4} {:>14.0} {:>14.0}",
+            "{n:>9} {best:>12.4} {:>12.0} {:>16.0} {:>12.0}",
             n as f64 / best,
+            (n * reps) as f64 / cpu.max(0.01),
             n as f64 / plates_s
         );
     }

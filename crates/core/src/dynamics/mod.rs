@@ -552,10 +552,7 @@ impl Motion<'_> {
     fn state(&self, s: usize, t: usize, com: &Vector3<f64>) -> Option<BodyState> {
         match self {
             Motion::States(v) => v[s][t],
-            Motion::Poses { poses, rate_hz } => {
-                let p = &poses[s];
-                motion::state_at(|k| p[k], p.len(), com, t, 1.0 / rate_hz)
-            }
+            Motion::Poses { poses, rate_hz } => motion::state_at(&poses[s], com, t, 1.0 / rate_hz),
         }
     }
 

@@ -97,39 +97,25 @@ fn stencil(left: usize, right: usize) -> Option<([isize; 5], [f64; 5], [f64; 5])
     })
 }
 
-/// The state of a segment in frame `t` from its poses (`pose(k)`: the pose in frame `k` of
-/// `n`, or `None`), its centre of mass `com_local` in its frame (m) and the frame interval `h`
-/// (s): the module's stencils, chosen by the poses around `t` (never across a missing one).
+/// The state of a segment in frame `t` from its poses (`poses[k]`: the pose in frame `k`, or
+/// `None`), its centre of mass `com_local` in its frame (m) and the frame interval `h` (s): the
+/// module's stencils, chosen by the poses around `t` (never across a missing one).
 #[inline]
 pub fn state_at(
-    pose: impl Fn(usize) -> Option<Pose>,
-    n: usize,
+    poses: &[Option<Pose>],
     com_local: &Vector3<f64>,
     t: usize,
     h: f64,
 ) -> Option<BodyState> {
-    let p0 = pose(t)?;
-    let mut near: [Option<Pose>; 7] = [None; 7];
-    near[3] = Some(p0);
+    let n = poses.len();
+    let p0 = poses.get(t)?.as_ref()?;
     let mut left = 0;
-    while left < 3 && t > left {
-        match pose(t - left - 1) {
-            Some(p) => {
-                near[2 - left] = Some(p);
-                left += 1;
-            }
-            None => break,
-        }
+    while left < 3 && t > left && poses[t - left - 1].is_some() {
+        left += 1;
     }
     let mut right = 0;
-    while right < 3 && t + right + 1 < n {
-        match pose(t + right + 1) {
-            Some(p) => {
-                near[4 + right] = Some(p);
-                right += 1;
-            }
-            None => break,
-        }
+    while right < 3 && t + right + 1 < n && poses[t + right + 1].is_some() {
+        right += 1;
     }
     let (off, w1, w2) = stencil(left, right)?;
     let (k1, k2) = (1.0 / h, 1.0 / (h * h));
@@ -139,21 +125,21 @@ pub fn state_at(
         if w1[j] == 0.0 && w2[j] == 0.0 {
             continue;
         }
-        let p = near[(3 + off[j]) as usize]?;
-        let s = sample(&p, com_local);
+        let k = (t as isize + off[j]) as usize;
+        let s = sample(poses[k].as_ref()?, com_local);
         let (a, b) = (w1[j] * k1, w2[j] * k2);
         for c in 0..12 {
             d1[c] += a * s[c];
             d2[c] += b * s[c];
         }
     }
-    let s = sample(&p0, com_local);
     let a = p0.rotation;
+    let com = p0.origin + a * com_local;
     let ad = Matrix3::from_column_slice(&d1[..9]);
     let add = Matrix3::from_column_slice(&d2[..9]);
     Some(BodyState {
         rotation: a,
-        com: Vector3::new(s[9], s[10], s[11]),
+        com,
         com_acc: Vector3::new(d2[9], d2[10], d2[11]),
         omega: vee_skew(&(ad * a.transpose())),
         alpha: vee_skew(&(add * a.transpose())),
@@ -171,7 +157,7 @@ pub fn segment_states(
     let h = 1.0 / rate_hz;
     let n = poses.len();
     (0..n)
-        .map(|t| state_at(|k| poses[k], n, com_local, t, h))
+        .map(|t| state_at(poses, com_local, t, h))
         .collect()
 }
 

@@ -778,13 +778,20 @@ pub fn plate_loads(
 }
 
 /// Zero-lag low-pass of each component of a complete series (no gaps in analog data).
+///
+/// A ground reaction is exactly constant (zero) between contacts, where the filter's state
+/// would decay into subnormal numbers, which the processor computes a hundred times slower. A
+/// ramp is added before filtering and taken off after: the zero-lag filter passes a ramp
+/// unchanged (unit gain, symmetric response; the odd reflection at the ends extends it), so the
+/// result is the same to rounding, and the state never decays.
 pub fn lowpass_vectors(x: &mut [Vector3<f64>], filter: &Butterworth) {
     let pad = filter.default_pad_len();
+    let ramp = |i: usize| i as f64 * 1e-3;
     for c in 0..3 {
-        let mut col: Vec<f64> = x.iter().map(|v| v[c]).collect();
+        let mut col: Vec<f64> = x.iter().enumerate().map(|(i, v)| v[c] + ramp(i)).collect();
         if filter.filtfilt(&mut col, pad) {
-            for (v, y) in x.iter_mut().zip(col) {
-                v[c] = y;
+            for (i, (v, y)) in x.iter_mut().zip(col).enumerate() {
+                v[c] = y - ramp(i);
             }
         }
     }
