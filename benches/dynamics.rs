@@ -48,7 +48,10 @@ fn trial(n: usize) -> linkfit::Trial {
             truth_per_frame: false,
             ..SimOptions::default()
         },
-        plates: vec![PlateSpec { kind: 2, stance: 1 }, PlateSpec { kind: 4, stance: 2 }],
+        plates: vec![
+            PlateSpec { kind: 2, stance: 1 },
+            PlateSpec { kind: 4, stance: 2 },
+        ],
         ..ContactOptions::default()
     })
     .expect("simulate")

@@ -7,7 +7,9 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use linkfit::simulate::contact::{simulate_contact, simulate_standing, ContactOptions, StandingOptions};
+use linkfit::simulate::contact::{
+    simulate_contact, simulate_standing, ContactOptions, StandingOptions,
+};
 use linkfit::FitRequest;
 
 fn dir(tag: &str) -> PathBuf {
@@ -57,7 +59,10 @@ fn a_plate_channel_that_is_not_wired() {
     let mut t = walk();
     t.force_platforms[0].channels.truncate(3);
     let e = fit_error(t, Some(75.0), "paper-right-leg");
-    assert!(e.contains("Mx channel") && e.contains("lists 3 channels"), "{e}");
+    assert!(
+        e.contains("Mx channel") && e.contains("lists 3 channels"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -84,7 +89,11 @@ fn an_unknown_plate_type_and_how_to_ignore_it() {
 #[test]
 fn a_calibration_matrix_of_the_wrong_size() {
     let mut t = walk();
-    t.force_platforms[0].cal_matrix.as_mut().unwrap().truncate(30);
+    t.force_platforms[0]
+        .cal_matrix
+        .as_mut()
+        .unwrap()
+        .truncate(30);
     let e = fit_error(t, Some(75.0), "paper-right-leg");
     eprintln!("{e}");
     assert!(e.contains("force platform 1") && e.contains("6 x 6") && e.contains("gives 30"));
@@ -107,13 +116,19 @@ fn a_segment_without_inertial_parameters() {
     std::fs::write(&p, format!("{}{}", &text[..i], &text[j..])).unwrap();
     let e = fit_error(walk(), Some(75.0), p.to_str().unwrap());
     eprintln!("{e}");
-    assert!(e.contains("segment thigh declares no inertial parameters") && e.contains("[segment.inertia]"));
+    assert!(
+        e.contains("segment thigh declares no inertial parameters")
+            && e.contains("[segment.inertia]")
+    );
 }
 
 #[test]
 fn a_plate_assignment_naming_nothing() {
     let mut req = FitRequest::new("t.c3d", "paper-right-leg");
-    for (plate, to, expect) in [(3, "right", "has 1 force platforms"), (1, "tail", "no foot of the model")] {
+    for (plate, to, expect) in [
+        (3, "right", "has 1 force platforms"),
+        (1, "tail", "no foot of the model"),
+    ] {
         req.dynamics = Some(linkfit::request::DynamicsRequest {
             mass_kg: Some(75.0),
             plates: vec![linkfit::request::PlateAssignment {
@@ -127,7 +142,10 @@ fn a_plate_assignment_naming_nothing() {
             .unwrap_err()
             .to_string();
         eprintln!("{e}");
-        assert!(e.contains(&format!("--plate {plate}={to}")) && e.contains(expect), "{e}");
+        assert!(
+            e.contains(&format!("--plate {plate}={to}")) && e.contains(expect),
+            "{e}"
+        );
     }
 }
 
@@ -144,10 +162,18 @@ fn a_mass_the_plates_disagree_with_is_a_warning_with_both_figures() {
     let model = linkfit::model::load("paper-lower-body").unwrap();
     let f = linkfit::pipeline::run_trial(&req, model, None, sim.trial, None).unwrap();
     let d = f.dynamics.unwrap();
-    let w: Vec<&String> = d.warnings.iter().filter(|w| w.contains("disagrees")).collect();
+    let w: Vec<&String> = d
+        .warnings
+        .iter()
+        .filter(|w| w.contains("disagrees"))
+        .collect();
     eprintln!("{w:?}");
     assert_eq!(w.len(), 1, "{:?}", d.warnings);
-    assert!(w[0].contains("60.0 kg") && w[0].contains("75.0 kg"), "{}", w[0]);
+    assert!(
+        w[0].contains("60.0 kg") && w[0].contains("75.0 kg"),
+        "{}",
+        w[0]
+    );
 }
 
 fn gait2354() -> Option<PathBuf> {
@@ -179,8 +205,13 @@ fn ground_reactions_that_do_not_cover_the_trial() {
         .filter(|l| l.split_whitespace().next().unwrap().parse::<f64>().unwrap() <= 1.0)
         .collect();
     let short = d.join("short_grf.mot");
-    std::fs::write(&short, format!("{head}endheader\n{labels}\n{}\n", kept.join("\n"))).unwrap();
-    let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/models/gait2354-lower-body.toml");
+    std::fs::write(
+        &short,
+        format!("{head}endheader\n{labels}\n{}\n", kept.join("\n")),
+    )
+    .unwrap();
+    let model =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/models/gait2354-lower-body.toml");
     let out = Command::new(env!("CARGO_BIN_EXE_linkfit"))
         .args(["fit"])
         .arg(g.join("subject01_walk1.trc"))
@@ -199,7 +230,12 @@ fn ground_reactions_that_do_not_cover_the_trial() {
     let e = String::from_utf8_lossy(&out.stderr);
     eprintln!("{e}");
     assert_eq!(out.status.code(), Some(1));
-    assert!(e.contains("short_grf.mot") && e.contains("do not cover the trial") && e.contains("0.0000-1.0000 s"), "{e}");
+    assert!(
+        e.contains("short_grf.mot")
+            && e.contains("do not cover the trial")
+            && e.contains("0.0000-1.0000 s"),
+        "{e}"
+    );
     // And a setup naming a column the data file lacks.
     let setup = std::fs::read_to_string(g.join("subject01_walk1_grf.xml")).unwrap();
     let bad = d.join("bad.xml");
@@ -208,6 +244,10 @@ fn ground_reactions_that_do_not_cover_the_trial() {
         .unwrap_err()
         .to_string();
     eprintln!("{e}");
-    assert!(e.contains("subject01_walk1_grf.mot") && e.contains("no column 2_ground_force_px") && e.contains("left"));
+    assert!(
+        e.contains("subject01_walk1_grf.mot")
+            && e.contains("no column 2_ground_force_px")
+            && e.contains("left")
+    );
     let _ = std::fs::remove_dir_all(&d);
 }

@@ -50,7 +50,11 @@ fn csv_by_step(path: &Path, cols: &[&str]) -> HashMap<i64, Vec<Option<f64>>> {
     let t = head.iter().position(|h| *h == "time_s").unwrap();
     let idx: Vec<usize> = cols
         .iter()
-        .map(|c| head.iter().position(|h| h == c).unwrap_or_else(|| panic!("no {c}")))
+        .map(|c| {
+            head.iter()
+                .position(|h| h == c)
+                .unwrap_or_else(|| panic!("no {c}"))
+        })
         .collect();
     lines
         .map(|l| {
@@ -151,7 +155,8 @@ fn run(args: &[&str]) {
 #[test]
 fn the_issue_command_line_against_opensim() {
     let Some(d) = folder() else { return };
-    let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/models/gait2354-lower-body.toml");
+    let model =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/models/gait2354-lower-body.toml");
     let s = |p: &Path| p.display().to_string();
     let dir = temp_dir("cli");
     run(&[
@@ -177,7 +182,14 @@ fn the_issue_command_line_against_opensim() {
     // The ankle follows OpenSim closely; the hip and knee differ by their centres (see the
     // README): OpenSim's hip centre is 4 cm posterior of the Harrington regression's, its knee
     // centre 2 cm posterior of Step 2's.
-    let floor = [(0.75, 25.0), (0.88, 20.0), (0.99, 10.0), (0.6, 32.0), (0.7, 28.0), (0.98, 15.0)];
+    let floor = [
+        (0.75, 25.0),
+        (0.88, 20.0),
+        (0.99, 10.0),
+        (0.6, 32.0),
+        (0.7, 28.0),
+        (0.98, 15.0),
+    ];
     for ((r, rms), (rmin, rmax)) in t.iter().zip(floor) {
         assert!(*r > rmin && *rms < rmax, "r {r} RMS {rms}");
     }
@@ -192,7 +204,10 @@ fn the_issue_command_line_against_opensim() {
         .iter()
         .map(|c| c["segment"].as_str().unwrap())
         .collect();
-    assert_eq!(feet, ["r_foot", "r_foot", "r_foot", "l_foot", "l_foot", "l_foot"]);
+    assert_eq!(
+        feet,
+        ["r_foot", "r_foot", "r_foot", "l_foot", "l_foot", "l_foot"]
+    );
     // The body weighed over a complete step (right strike to left strike): 72.6 kg within 10 %.
     let w = dy["weighed"]["mass_kg"].as_f64().unwrap();
     eprintln!("weighed over a step: {w:.1} kg");
@@ -225,9 +240,17 @@ fn opensim_s_own_segment_masses_and_centres_of_mass() {
         };
         if line.starts_with("table = ") {
             let v = if seg.ends_with("thigh") {
-                explicit(8.98404, [0.0, -0.195031, 0.0], [0.129331, 0.0339024, 0.136382])
+                explicit(
+                    8.98404,
+                    [0.0, -0.195031, 0.0],
+                    [0.129331, 0.0339024, 0.136382],
+                )
             } else if seg.ends_with("shank") {
-                explicit(3.581, [0.0, 0.445 - 0.184557, 0.0], [0.0486804, 0.00492599, 0.0493565])
+                explicit(
+                    3.581,
+                    [0.0, 0.445 - 0.184557, 0.0],
+                    [0.0486804, 0.00492599, 0.0493565],
+                )
             } else {
                 explicit(1.51315, [0.12, 0.013, 0.0], [0.0017, 0.0042, 0.0045])
             };
@@ -238,7 +261,9 @@ fn opensim_s_own_segment_masses_and_centres_of_mass() {
         if line.starts_with("from = \"joint(") || line.starts_with("to = \"joint(") {
             continue;
         }
-        if line.starts_with("from = \"") && line.contains("Heel") || line.starts_with("to = \"") && line.contains("Toe.Tip\"") {
+        if line.starts_with("from = \"") && line.contains("Heel")
+            || line.starts_with("to = \"") && line.contains("Toe.Tip\"")
+        {
             continue;
         }
         out.push_str(line);

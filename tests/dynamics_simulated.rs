@@ -54,7 +54,12 @@ fn exact_states(t: &ContactTruth) -> Vec<Vec<Option<BodyState>>> {
 fn centres(t: &ContactTruth) -> Vec<std::borrow::Cow<'static, [Option<Vector3<f64>>]>> {
     t.joint_centres_m
         .iter()
-        .map(|c| c.iter().map(|p| Some(Vector3::from(*p))).collect::<Vec<_>>().into())
+        .map(|c| {
+            c.iter()
+                .map(|p| Some(Vector3::from(*p)))
+                .collect::<Vec<_>>()
+                .into()
+        })
         .collect()
 }
 
@@ -127,8 +132,7 @@ fn exact_kinematics_recover_the_moments_to_1e6_of_their_peak() {
     })
     .unwrap();
     let model = linkfit::model::load("paper-right-leg").unwrap();
-    let reactions =
-        dynamics::plate_reactions(&sim.trial, &PlateOptions::default(), &[]).unwrap();
+    let reactions = dynamics::plate_reactions(&sim.trial, &PlateOptions::default(), &[]).unwrap();
     let chain = Chain {
         inertia: inertia(&sim.contact),
         motion: Motion::States(exact_states(&sim.contact)),
@@ -138,11 +142,23 @@ fn exact_kinematics_recover_the_moments_to_1e6_of_their_peak() {
     let d = dynamics::solve(&sim.trial, &model, chain, reactions, &opts(75.0)).unwrap();
     // Both platforms' contacts went to the foot.
     assert_eq!(d.contacts.len(), 2, "{:?}", d.contacts);
-    assert!(d.contacts.iter().all(|c| c.segment == Some(3)), "{:?}", d.contacts);
+    assert!(
+        d.contacts.iter().all(|c| c.segment == Some(3)),
+        "{:?}",
+        d.contacts
+    );
     eprintln!("{:?}", d.warnings);
-    assert!(d.warnings.iter().any(|w| w.contains("off the force plates")));
-    for (j, (em, ef, k)) in ["hip", "knee", "ankle"].iter().zip(errors(&d, &sim.contact, 0)) {
-        eprintln!("exact kinematics, {j}: moment error {em:.2e} of peak, force {ef:.2e}, {k} frames");
+    assert!(d
+        .warnings
+        .iter()
+        .any(|w| w.contains("off the force plates")));
+    for (j, (em, ef, k)) in ["hip", "knee", "ankle"]
+        .iter()
+        .zip(errors(&d, &sim.contact, 0))
+    {
+        eprintln!(
+            "exact kinematics, {j}: moment error {em:.2e} of peak, force {ef:.2e}, {k} frames"
+        );
         // Every frame but those of the stances off the plates (stance 0 at the start, stance
         // 3 at the end: the foot is down there, its load unmeasured, so its moments missing).
         assert!(k > 1100, "{j}: {k} frames");
@@ -158,8 +174,7 @@ fn the_differentiator_states_its_error_per_joint() {
     })
     .unwrap();
     let model = linkfit::model::load("paper-right-leg").unwrap();
-    let reactions =
-        dynamics::plate_reactions(&sim.trial, &PlateOptions::default(), &[]).unwrap();
+    let reactions = dynamics::plate_reactions(&sim.trial, &PlateOptions::default(), &[]).unwrap();
     let n = sim.trial.n_frames();
     let rate = sim.trial.point_rate_hz;
     let inertia = inertia(&sim.contact);
@@ -190,7 +205,10 @@ fn the_differentiator_states_its_error_per_joint() {
     // Interior frames (fourth-order differences) and all frames (the ends one-sided).
     let interior = errors(&d, &sim.contact, 2);
     let all = errors(&d, &sim.contact, 0);
-    for (j, (i, a)) in ["hip", "knee", "ankle"].iter().zip(interior.iter().zip(&all)) {
+    for (j, (i, a)) in ["hip", "knee", "ankle"]
+        .iter()
+        .zip(interior.iter().zip(&all))
+    {
         eprintln!(
             "differentiator at {rate} Hz, {j}: moment error {:.2e} of peak inside, {:.2e} with the ends; force {:.2e}",
             i.0, a.0, i.1
@@ -272,7 +290,9 @@ fn every_plate_type_decodes_the_same_load_to_the_same_force_and_cop() {
                 match (p.cop[t], truth.cop_m[t]) {
                     (Some(c), Some(tc)) => {
                         dc = dc.max((c - Vector3::from(tc)).norm());
-                        dt = dt.max((p.free_moment[t].unwrap() - truth.free_moment_nm[t].unwrap()).abs());
+                        dt = dt.max(
+                            (p.free_moment[t].unwrap() - truth.free_moment_nm[t].unwrap()).abs(),
+                        );
                     }
                     (None, None) => {}
                     (a, b) => panic!("frame {t}: {} loaded {:?}, truth {:?}", p.name, a, b),
@@ -318,4 +338,3 @@ fn noise_and_an_offset_removed_by_the_zero_baseline() {
         assert!(worst < 15.0, "{}: {worst} N", p.name);
     }
 }
-

@@ -16,7 +16,8 @@
 use std::path::{Path, PathBuf};
 
 use linkfit::dynamics::{
-    self, newton_euler, plates::PlateOptions, BodyState, Chain, DynamicsOptions, Motion, SegmentInertia,
+    self, newton_euler, plates::PlateOptions, BodyState, Chain, DynamicsOptions, Motion,
+    SegmentInertia,
 };
 use linkfit::simulate::contact::{simulate_standing, StandingOptions};
 use nalgebra::{Matrix3, Vector3};
@@ -35,7 +36,10 @@ fn a_still_subject_on_two_plates() {
         let sum: f64 = reactions.iter().map(|r| r.vertical(t)).sum();
         worst = worst.max((sum - m * g).abs());
     }
-    eprintln!("standing: |Σ vertical − m g| ≤ {worst:.2} N (m g = {:.1} N)", m * g);
+    eprintln!(
+        "standing: |Σ vertical − m g| ≤ {worst:.2} N (m g = {:.1} N)",
+        m * g
+    );
     assert!(worst < 3.0, "{worst}");
 
     let model = linkfit::model::load("paper-lower-body").unwrap();
@@ -58,24 +62,31 @@ fn a_still_subject_on_two_plates() {
             })
             .collect(),
         // The still poses through the differentiator.
-        motion: Motion::States((0..7)
-            .map(|s| {
-                let (o, a) = sim.poses[s];
-                let poses = vec![
-                    Some(linkfit::estimate::Pose {
-                        origin: o,
-                        rotation: a
-                    });
-                    n
-                ];
-                let com = Vector3::from(t.inertia[s].com_m);
-                dynamics::segment_states(&poses, &com, trial.point_rate_hz)
-            })
-            .collect()),
+        motion: Motion::States(
+            (0..7)
+                .map(|s| {
+                    let (o, a) = sim.poses[s];
+                    let poses = vec![
+                        Some(linkfit::estimate::Pose {
+                            origin: o,
+                            rotation: a
+                        });
+                        n
+                    ];
+                    let com = Vector3::from(t.inertia[s].com_m);
+                    dynamics::segment_states(&poses, &com, trial.point_rate_hz)
+                })
+                .collect(),
+        ),
         centres: t
             .joint_centres_m
             .iter()
-            .map(|c| c.iter().map(|p| Some(Vector3::from(*p))).collect::<Vec<_>>().into())
+            .map(|c| {
+                c.iter()
+                    .map(|p| Some(Vector3::from(*p)))
+                    .collect::<Vec<_>>()
+                    .into()
+            })
             .collect(),
         leg_lengths: vec![None; 6],
     };
@@ -174,7 +185,10 @@ fn a_hand_computed_two_segment_pendulum() {
     };
     let bodies = [body(None, 0.0), body(Some(0), m), body(Some(1), m)];
     let states = vec![vec![None], vec![Some(s1)], vec![Some(s2)]];
-    let centres = vec![vec![Some(Vector3::zeros())], vec![Some(Vector3::new(l, 0.0, 0.0))]];
+    let centres = vec![
+        vec![Some(Vector3::zeros())],
+        vec![Some(Vector3::new(l, 0.0, 0.0))],
+    ];
     let zero = Some(newton_euler::Wrench::zero());
     let external = vec![vec![zero], vec![zero], vec![zero]];
     let loads = newton_euler::joint_loads(
@@ -231,10 +245,17 @@ fn a_real_standing_trial_weighs_its_subject() {
         return;
     };
     let rec = linkfit::io::read(&p).unwrap();
-    let mass = rec.c3d.as_ref().unwrap().get_float("PROCESSING", "Bodymass").unwrap();
+    let mass = rec
+        .c3d
+        .as_ref()
+        .unwrap()
+        .get_float("PROCESSING", "Bodymass")
+        .unwrap();
     let r = dynamics::plate_reactions(&rec.trial, &PlateOptions::default(), &[]).unwrap();
     let n = rec.trial.n_frames();
-    let sums: Vec<f64> = (0..n).map(|t| r.iter().map(|x| x.vertical(t)).sum()).collect();
+    let sums: Vec<f64> = (0..n)
+        .map(|t| r.iter().map(|x| x.vertical(t)).sum())
+        .collect();
     let mean = sums.iter().sum::<f64>() / n as f64;
     let sd = (sums.iter().map(|s| (s - mean).powi(2)).sum::<f64>() / n as f64).sqrt();
     eprintln!(

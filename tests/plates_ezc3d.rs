@@ -61,12 +61,24 @@ print(json.dumps(out))
 /// (file, mirrored type-3 COP expected).
 const FILES: [(&str, bool); 7] = [
     ("ezc3d-testFiles/Qualisys.c3d", false),
-    ("BTKData/Input/C3DSamples/c3d.org/sample10/TYPE-2.C3D", false),
-    ("BTKData/Input/C3DSamples/c3d.org/sample10/TYPE-4.C3D", false),
+    (
+        "BTKData/Input/C3DSamples/c3d.org/sample10/TYPE-2.C3D",
+        false,
+    ),
+    (
+        "BTKData/Input/C3DSamples/c3d.org/sample10/TYPE-4.C3D",
+        false,
+    ),
     ("BTKData/Input/C3DSamples/others/Gait.c3d", false),
-    ("BTKData/Input/C3DSamples/others/ADemo1_rewrite_c3d_pc_float.c3d", false),
+    (
+        "BTKData/Input/C3DSamples/others/ADemo1_rewrite_c3d_pc_float.c3d",
+        false,
+    ),
     ("kineticstoolkit/data/walk.c3d", false),
-    ("c3dio/tests/c3d_org_samples/sample_26/Walking_Hybrid_1_1.c3d", true),
+    (
+        "c3dio/tests/c3d_org_samples/sample_26/Walking_Hybrid_1_1.c3d",
+        true,
+    ),
 ];
 
 fn scale(unit: &str) -> f64 {
@@ -94,12 +106,15 @@ fn linkfit_decodes_plates_as_ezc3d_does() {
         .current_dir(std::env::temp_dir())
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let peer: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let mut compared = 0;
-    for ((file, mirrored), (path, plates)) in FILES
-        .iter()
-        .zip(paths.iter().zip(peer.as_array().unwrap()))
+    for ((file, mirrored), (path, plates)) in
+        FILES.iter().zip(paths.iter().zip(peer.as_array().unwrap()))
     {
         let trial = linkfit::io::read_trial(path).unwrap();
         for (i, p) in plates.as_array().unwrap().iter().enumerate() {
@@ -130,8 +145,8 @@ fn linkfit_decodes_plates_as_ezc3d_does() {
                     let g = &ours.geometry;
                     let fp = g.axes.transpose() * f;
                     let mp = g.axes.transpose() * m;
-                    let cop = g.centre
-                        + g.axes * nalgebra::Vector3::new(-mp.y / fp.z, mp.x / fp.z, 0.0);
+                    let cop =
+                        g.centre + g.axes * nalgebra::Vector3::new(-mp.y / fp.z, mp.x / fp.z, 0.0);
                     let theirs = nalgebra::Vector3::new(
                         col("cop", 0, k),
                         col("cop", 1, k),
@@ -146,13 +161,24 @@ fn linkfit_decodes_plates_as_ezc3d_does() {
                 trial.force_platforms[i].kind,
                 dc * 1e3
             );
-            assert!(df < 1e-6 * peak.max(1.0), "{file} plate {}: force {df}", i + 1);
+            assert!(
+                df < 1e-6 * peak.max(1.0),
+                "{file} plate {}: force {df}",
+                i + 1
+            );
             if *mirrored {
                 // ezc3d's COP is the mirror image (moments differ); linkfit's lies under the
                 // foot (tests/qualisys_dynamics.rs, and sample_26's Vicon feet).
-                assert!(loaded == 0 || dc > 0.05, "{file}: expected ezc3d's mirrored COP");
+                assert!(
+                    loaded == 0 || dc > 0.05,
+                    "{file}: expected ezc3d's mirrored COP"
+                );
             } else {
-                assert!(dm < 1e-6 * (peak * 0.5).max(1.0), "{file} plate {}: moment {dm}", i + 1);
+                assert!(
+                    dm < 1e-6 * (peak * 0.5).max(1.0),
+                    "{file} plate {}: moment {dm}",
+                    i + 1
+                );
                 assert!(dc < 1e-6, "{file} plate {}: COP {dc}", i + 1);
             }
             compared += 1;

@@ -97,7 +97,11 @@ fn qualisys_plates_feet_and_stance_moments() {
     // the middle 80 % of each contact (the colleague peers' figures: medians 10 and 22 mm).
     for c in &d.contacts {
         let r = &d.reactions[c.reaction];
-        let side = if model.segments[c.segment.unwrap()].name == "l_foot" { "l" } else { "r" };
+        let side = if model.segments[c.segment.unwrap()].name == "l_foot" {
+            "l"
+        } else {
+            "r"
+        };
         let m = |n: &str| trial.markers.index_of(&format!("{side}-{n}")).unwrap();
         let (heel, m1, m5) = (m("CT"), m("MTP2"), m("MTP5"));
         let len = c.last - c.first;
@@ -147,10 +151,23 @@ fn qualisys_plates_feet_and_stance_moments() {
             max(&hip)
         );
         let late = &ankle[n / 2..];
-        assert!((-1.8..-0.8).contains(&min(late)), "{side} ankle push-off {}", min(late));
-        assert!(min(&knee[..n / 3]) < -0.3, "{side}: no knee extensor moment after strike");
-        assert!(min(&hip[..n / 3]) < -0.2, "{side}: no hip extensor moment in early stance");
-        assert!(max(&hip[n / 2..]) > 0.3, "{side}: no hip flexor moment in late stance");
+        assert!(
+            (-1.8..-0.8).contains(&min(late)),
+            "{side} ankle push-off {}",
+            min(late)
+        );
+        assert!(
+            min(&knee[..n / 3]) < -0.3,
+            "{side}: no knee extensor moment after strike"
+        );
+        assert!(
+            min(&hip[..n / 3]) < -0.2,
+            "{side}: no hip extensor moment in early stance"
+        );
+        assert!(
+            max(&hip[n / 2..]) > 0.3,
+            "{side}: no hip flexor moment in late stance"
+        );
     }
     write_figure(d, &fitted);
 }
@@ -171,7 +188,11 @@ fn write_figure(d: &Dynamics, f: &linkfit::Fitted) {
     let (w, h) = (640.0, 220.0);
     let mut panels: Vec<Plot> = Vec::new();
     // Vertical ground reactions.
-    let mut p = Plot::new("Qualisys.c3d: vertical ground reaction", "time (s)", "force (N)");
+    let mut p = Plot::new(
+        "Qualisys.c3d: vertical ground reaction",
+        "time (s)",
+        "force (N)",
+    );
     for (k, r) in d.reactions.iter().enumerate() {
         let col = ["#1f77b4", "#d62728"][k % 2];
         let who = d
@@ -183,7 +204,9 @@ fn write_figure(d: &Dynamics, f: &linkfit::Fitted) {
         p.lines.push(Line::new(
             &format!("{} ({who})", r.name),
             col,
-            (0..r.force.len()).map(|t| Some((time(t), r.vertical(t)))).collect(),
+            (0..r.force.len())
+                .map(|t| Some((time(t), r.vertical(t))))
+                .collect(),
         ));
     }
     panels.push(p);
@@ -230,8 +253,10 @@ fn write_figure(d: &Dynamics, f: &linkfit::Fitted) {
         ("hip", "flexion (+) moment (N·m/kg)"),
     ] {
         let mut p = Plot::new(&format!("{joint} moment (internal)"), "time (s)", label);
-        p.lines.push(Line::new("right", "#d62728", moment(&format!("r_{joint}"))));
-        p.lines.push(Line::new("left", "#1f77b4", moment(&format!("l_{joint}"))));
+        p.lines
+            .push(Line::new("right", "#d62728", moment(&format!("r_{joint}"))));
+        p.lines
+            .push(Line::new("left", "#1f77b4", moment(&format!("l_{joint}"))));
         panels.push(p);
     }
     let mut svg = format!(

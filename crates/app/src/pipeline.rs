@@ -242,8 +242,7 @@ pub fn run_trial_with(
                     &link_kin
                 }
             };
-            let dy =
-                crate::dynamics::run_dynamics(req, d, &trial, &model, &fit, kin, c3d)?;
+            let dy = crate::dynamics::run_dynamics(req, d, &trial, &model, &fit, kin, c3d)?;
             for w in &dy.warnings {
                 notes.push(format!("dynamics: {w}"));
             }

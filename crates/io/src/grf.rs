@@ -62,7 +62,10 @@ pub fn parse_setup(text: &str, path: &Path) -> Result<Vec<ForceSetup>, Error> {
             .filter(|t| !t.is_empty())
     };
     let mut out = Vec::new();
-    for f in loads.descendants().filter(|n| n.has_tag_name("ExternalForce")) {
+    for f in loads
+        .descendants()
+        .filter(|n| n.has_tag_name("ExternalForce"))
+    {
         let name = f.attribute("name").unwrap_or("").trim().to_string();
         let line = doc.text_pos_at(f.range().start).row;
         let what = |m: String| malformed(path, format!("line {line}: ExternalForce {name:?}: {m}"));
@@ -74,8 +77,8 @@ pub fn parse_setup(text: &str, path: &Path) -> Result<Vec<ForceSetup>, Error> {
                 continue;
             }
         }
-        let body = child_text(f, "applied_to_body")
-            .ok_or_else(|| what("no <applied_to_body>".into()))?;
+        let body =
+            child_text(f, "applied_to_body").ok_or_else(|| what("no <applied_to_body>".into()))?;
         for tag in ["force_expressed_in_body", "point_expressed_in_body"] {
             if let Some(b) = child_text(f, tag) {
                 if !b.eq_ignore_ascii_case("ground") {
@@ -90,8 +93,9 @@ pub fn parse_setup(text: &str, path: &Path) -> Result<Vec<ForceSetup>, Error> {
         }
         let force = child_text(f, "force_identifier")
             .ok_or_else(|| what("no <force_identifier>".into()))?;
-        let point = child_text(f, "point_identifier")
-            .ok_or_else(|| what("no <point_identifier> (linkfit needs the point of application)".into()))?;
+        let point = child_text(f, "point_identifier").ok_or_else(|| {
+            what("no <point_identifier> (linkfit needs the point of application)".into())
+        })?;
         out.push(ForceSetup {
             name,
             body,
@@ -152,7 +156,10 @@ pub fn parse_storage(text: &str, path: &Path) -> Result<Storage, Error> {
     while labels.last().is_some_and(|s| s.is_empty()) {
         labels.pop();
     }
-    if !labels.first().is_some_and(|l| l.eq_ignore_ascii_case("time")) {
+    if !labels
+        .first()
+        .is_some_and(|l| l.eq_ignore_ascii_case("time"))
+    {
         return Err(malformed(
             path,
             format!("the first column is {:?}, not time", labels.first()),
@@ -181,12 +188,17 @@ pub fn parse_storage(text: &str, path: &Path) -> Result<Storage, Error> {
             let v: f64 = c.parse().map_err(|_| {
                 malformed(
                     path,
-                    format!("line {}: column {} ({}): {c:?} is not a number", i + 1, k + 1, labels[k]),
+                    format!(
+                        "line {}: column {} ({}): {c:?} is not a number",
+                        i + 1,
+                        k + 1,
+                        labels[k]
+                    ),
                 )
             })?;
             row.push(v);
         }
-        if !(row[0] > last_t) {
+        if row[0].partial_cmp(&last_t) != Some(std::cmp::Ordering::Greater) {
             return Err(malformed(
                 path,
                 format!("line {}: time {} does not increase", i + 1, row[0]),
@@ -208,19 +220,16 @@ pub fn read_external_loads(data: &Path, setup: &Path) -> Result<ExternalLoads, E
     let st = read_storage(data)?;
     let col = |prefix: &str, axis: &str, what: &str, force: &str| -> Result<usize, Error> {
         let name = format!("{prefix}{axis}");
-        st.labels
-            .iter()
-            .position(|l| l == &name)
-            .ok_or_else(|| {
-                malformed(
-                    data,
-                    format!(
-                        "no column {name} (the {what} of force {force:?} in {}); columns: {}",
-                        setup.display(),
-                        st.labels.join(", ")
-                    ),
-                )
-            })
+        st.labels.iter().position(|l| l == &name).ok_or_else(|| {
+            malformed(
+                data,
+                format!(
+                    "no column {name} (the {what} of force {force:?} in {}); columns: {}",
+                    setup.display(),
+                    st.labels.join(", ")
+                ),
+            )
+        })
     };
     let mut out = Vec::with_capacity(forces.len());
     for f in &forces {
@@ -272,7 +281,10 @@ mod tests {
     fn setup_and_storage_make_forces() {
         let s = parse_setup(SETUP, Path::new("s.xml")).unwrap();
         assert_eq!(s.len(), 1);
-        assert_eq!((s[0].body.as_str(), s[0].force.as_str()), ("calcn_r", "f_v"));
+        assert_eq!(
+            (s[0].body.as_str(), s[0].force.as_str()),
+            ("calcn_r", "f_v")
+        );
         let st = parse_storage(
             "x\nversion=1\nendheader\ntime\tf_vx\tf_vy\n0\t1\t2\n0.1\t3\t4\n",
             Path::new("d.mot"),
@@ -280,7 +292,11 @@ mod tests {
         .unwrap();
         assert_eq!(st.labels, ["time", "f_vx", "f_vy"]);
         assert_eq!(st.rows[1], [0.1, 3.0, 4.0]);
-        for bad in ["time\n0 1\n", "endheader\ntime a\n0 x\n", "endheader\ntime a\n1 1\n0 1\n"] {
+        for bad in [
+            "time\n0 1\n",
+            "endheader\ntime a\n0 x\n",
+            "endheader\ntime a\n1 1\n0 1\n",
+        ] {
             assert!(parse_storage(bad, Path::new("d.mot")).is_err(), "{bad:?}");
         }
     }
@@ -292,6 +308,9 @@ mod tests {
             "<force_expressed_in_body> calcn_r",
         );
         let e = parse_setup(&t, Path::new("s.xml")).unwrap_err().to_string();
-        assert!(e.contains("s.xml") && e.contains("right") && e.contains("ground"), "{e}");
+        assert!(
+            e.contains("s.xml") && e.contains("right") && e.contains("ground"),
+            "{e}"
+        );
     }
 }

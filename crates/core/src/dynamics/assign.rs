@@ -282,7 +282,8 @@ pub fn assign_contacts(
             }
             let geometry = match &r.source {
                 ReactionSource::File { body } => {
-                    contact.segment = resolve_foot(model, body).or_else(|| resolve_foot(model, &r.name));
+                    contact.segment =
+                        resolve_foot(model, body).or_else(|| resolve_foot(model, &r.name));
                     contact.decision = match contact.segment {
                         Some(_) => Decision::Setup,
                         None => Decision::Excluded {
@@ -426,19 +427,6 @@ pub fn assign_contacts(
     out
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn hull_distance() {
-        let sq = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.5, 0.5]];
-        assert_eq!(distance_to_hull([0.5, 0.2], &sq), 0.0);
-        assert!((distance_to_hull([2.0, 0.5], &sq) - 1.0).abs() < 1e-12);
-        assert!((distance_to_hull([0.5, 2.0], &[[0.0, 0.0], [1.0, 0.0]]) - 2.0).abs() < 1e-12);
-    }
-}
-
 /// Runs of frames `(foot, first, last)` in which a foot is on the ground but not on a plate:
 /// one of its markers down (within [`AssignOptions::down_m`] of its lowest height over the
 /// trial, and slower than [`AssignOptions::still_m_s`]) and none of its down markers over a
@@ -516,4 +504,17 @@ pub fn feet_off_plates(
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hull_distance() {
+        let sq = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.5, 0.5]];
+        assert_eq!(distance_to_hull([0.5, 0.2], &sq), 0.0);
+        assert!((distance_to_hull([2.0, 0.5], &sq) - 1.0).abs() < 1e-12);
+        assert!((distance_to_hull([0.5, 2.0], &[[0.0, 0.0], [1.0, 0.0]]) - 2.0).abs() < 1e-12);
+    }
 }

@@ -13,6 +13,8 @@ use crate::condition::Butterworth;
 use linkfit_data::loads::ExternalForce;
 
 /// Where a ground reaction was measured.
+// One per ground reaction (a handful per trial): the size of the plate variant does not matter.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, PartialEq)]
 pub enum ReactionSource {
     /// A force platform of the trial.
@@ -104,9 +106,7 @@ impl GroundReaction {
         let fs: Vec<Vector3<f64>> = f.force.iter().map(|x| v3(*x)).collect();
         let ps: Vec<Vector3<f64>> = f.point.iter().map(|x| v3(*x)).collect();
         let ts: Vec<Vector3<f64>> = f.torque.iter().map(|x| v3(*x)).collect();
-        let ms: Vec<Vector3<f64>> = (0..fs.len())
-            .map(|i| ps[i].cross(&fs[i]) + ts[i])
-            .collect();
+        let ms: Vec<Vector3<f64>> = (0..fs.len()).map(|i| ps[i].cross(&fs[i]) + ts[i]).collect();
         let times: Vec<f64> = (0..n_frames).map(|t| t0_s + t as f64 / rate_hz).collect();
         let half = 0.5 / rate_hz;
         let mut force = resample(&f.time_s, &fs, &times, half);

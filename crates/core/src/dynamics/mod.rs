@@ -225,7 +225,9 @@ pub fn external_reactions(
         }
     }
     if sum.norm() == 0.0 {
-        return Err(err("its forces are zero throughout: no ground reaction".into()));
+        return Err(err(
+            "its forces are zero throughout: no ground reaction".into()
+        ));
     }
     let up = nearest_axis(&sum);
     Ok(loads
@@ -354,10 +356,16 @@ fn mean_local(
         }
     }
     if k == 0 {
-        return Err(match p.markers().iter().find(|m| trial.markers.index_of(m).is_none()) {
-            Some(m) => format!("marker {m} is not in the trial"),
-            None => "it never exists together with the segment's pose".into(),
-        });
+        return Err(
+            match p
+                .markers()
+                .iter()
+                .find(|m| trial.markers.index_of(m).is_none())
+            {
+                Some(m) => format!("marker {m} is not in the trial"),
+                None => "it never exists together with the segment's pose".into(),
+            },
+        );
     }
     Ok(sum / k as f64)
 }
@@ -370,14 +378,22 @@ pub fn jcs_axes(ap: &Matrix3<f64>, ac: &Matrix3<f64>, seq: Sequence) -> [Vector3
             let e1 = ap.column(0).into_owned();
             let e3 = ac.column(2).into_owned();
             let e2 = e3.cross(&e1);
-            let e2 = if e2.norm() > 1e-12 { e2.normalize() } else { e2 };
+            let e2 = if e2.norm() > 1e-12 {
+                e2.normalize()
+            } else {
+                e2
+            };
             [e1, e2, e3]
         }
         Sequence::Zxy => {
             let e1 = ap.column(2).into_owned();
             let e3 = ac.column(1).into_owned();
             let e2 = e3.cross(&e1);
-            let e2 = if e2.norm() > 1e-12 { e2.normalize() } else { e2 };
+            let e2 = if e2.norm() > 1e-12 {
+                e2.normalize()
+            } else {
+                e2
+            };
             [e2, e3, e1]
         }
     }
@@ -386,7 +402,11 @@ pub fn jcs_axes(ap: &Matrix3<f64>, ac: &Matrix3<f64>, seq: Sequence) -> [Vector3
 /// The clinical moments `[flexion, adduction, internal rotation]` of a joint from its JCS
 /// projections `[x, y, z]` (see the module documentation).
 pub fn clinical_moments(kind: JointKind, side: Side, jcs: &Vector3<f64>) -> [f64; 3] {
-    let f = if kind == JointKind::Knee { -jcs.z } else { jcs.z };
+    let f = if kind == JointKind::Knee {
+        -jcs.z
+    } else {
+        jcs.z
+    };
     let m = match side {
         Side::Right => 1.0,
         Side::Left => -1.0,
@@ -417,12 +437,13 @@ pub fn segment_inertias(
             None => inertia.push(None),
             Some(def) => {
                 let local = |p: &AnatomicalPoint| mean_local(trial, model, fit, kin, s, p);
-                let si = inertia::segment_inertia(&seg.name, def, body_mass_kg, &local)
-                    .map_err(|what| DynamicsError::Inertia {
+                let si = inertia::segment_inertia(&seg.name, def, body_mass_kg, &local).map_err(
+                    |what| DynamicsError::Inertia {
                         source_name: source.clone(),
                         segment: seg.name.clone(),
                         what,
-                    })?;
+                    },
+                )?;
                 inertia.push(Some(si));
             }
         }
@@ -610,7 +631,10 @@ pub fn solve(
     {
         return Err(DynamicsError::Mismatch {
             source_name: source,
-            what: format!("the chain's data are not of model {} over {n} frames", model.name),
+            what: format!(
+                "the chain's data are not of model {} over {n} frames",
+                model.name
+            ),
         });
     }
     for (s, seg) in model.segments.iter().enumerate() {
@@ -637,9 +661,9 @@ pub fn solve(
     // Contacts.
     let mut manual: Vec<(usize, Option<usize>)> = Vec::new();
     for a in &opts.plates {
-        let ri = reactions.iter().position(|r| {
-            matches!(r.source, ReactionSource::Plate { index, .. } if index + 1 == a.plate)
-        });
+        let ri = reactions.iter().position(
+            |r| matches!(r.source, ReactionSource::Plate { index, .. } if index + 1 == a.plate),
+        );
         let bad = |what: String| DynamicsError::PlateAssignment {
             source_name: source.clone(),
             plate: a.plate,
@@ -671,7 +695,8 @@ pub fn solve(
     let contacts = assign_contacts(model, trial, &reactions, &manual, &opts.assign);
     // Per segment, the intervals of frames in which a ground reaction is added to it
     // (`Some(reaction)`) or its load is unknown (`None`).
-    let mut intervals: Vec<Vec<(usize, usize, Option<usize>)>> = vec![Vec::new(); model.segments.len()];
+    let mut intervals: Vec<Vec<(usize, usize, Option<usize>)>> =
+        vec![Vec::new(); model.segments.len()];
     for c in &contacts {
         let r = &reactions[c.reaction];
         if let Some(s) = c.segment {
@@ -784,6 +809,7 @@ pub fn solve(
     let mut external_t: Vec<Option<Wrench>> = vec![None; n_seg];
     let mut cursor = vec![0usize; n_seg];
     let mut active: Vec<Vec<(usize, Option<usize>)>> = vec![Vec::new(); n_seg];
+    #[allow(clippy::needless_range_loop)] // t indexes the reactions, the centres and the states
     for t in 0..n {
         for s in 0..n_seg {
             states_t[s] = motion.state(s, t, &coms[s]);
@@ -860,7 +886,13 @@ pub fn solve(
         }
     }
 
-    let weighed = weigh(&reactions, &contacts, model, trial.point_rate_hz, gravity.norm());
+    let weighed = weigh(
+        &reactions,
+        &contacts,
+        model,
+        trial.point_rate_hz,
+        gravity.norm(),
+    );
     match weighed {
         Some((a, b, m)) if ((m - m_body) / m_body).abs() > 0.10 => warnings.push(format!(
             "the body mass {m_body:.1} kg ({}) disagrees by {:.0} % with what the ground reactions weigh over frames {}-{}: {m:.1} kg (mean vertical force / g); check the mass",

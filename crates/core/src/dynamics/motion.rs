@@ -74,7 +74,13 @@ fn stencil(left: usize, right: usize) -> Option<([isize; 5], [f64; 5], [f64; 5])
         (
             [-2, -1, 0, 1, 2],
             [1.0 / 12.0, -8.0 / 12.0, 0.0, 8.0 / 12.0, -1.0 / 12.0],
-            [-1.0 / 12.0, 16.0 / 12.0, -30.0 / 12.0, 16.0 / 12.0, -1.0 / 12.0],
+            [
+                -1.0 / 12.0,
+                16.0 / 12.0,
+                -30.0 / 12.0,
+                16.0 / 12.0,
+                -1.0 / 12.0,
+            ],
         )
     } else if left >= 1 && right >= 1 {
         (
@@ -156,9 +162,7 @@ pub fn segment_states(
 ) -> Vec<Option<BodyState>> {
     let h = 1.0 / rate_hz;
     let n = poses.len();
-    (0..n)
-        .map(|t| state_at(poses, com_local, t, h))
-        .collect()
+    (0..n).map(|t| state_at(poses, com_local, t, h)).collect()
 }
 
 #[cfg(test)]
@@ -185,9 +189,9 @@ mod tests {
             .collect();
         let com = Vector3::new(0.0, -0.2, 0.0);
         let s = segment_states(&poses, &com, rate);
-        for f in 2..n - 2 {
+        for (f, st) in s.iter().enumerate().take(n - 2).skip(2) {
             let t = f as f64 / rate;
-            let st = s[f].unwrap();
+            let st = st.unwrap();
             let ex = rz(a * t) * Vector3::x();
             let w = Vector3::z() * a + ex * (b * t.cos());
             // α = d/dt(b cos t ex) = −b sin t ex + b cos t (a ez × ex)

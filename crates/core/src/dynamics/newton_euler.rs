@@ -98,7 +98,9 @@ pub struct Inputs<'a> {
 pub fn joint_loads(inp: &Inputs, n_frames: usize) -> Vec<Vec<Option<JointLoad>>> {
     let n_joints = inp.joint_parent.len();
     let n_seg = inp.bodies.len();
-    let mut out: Vec<Vec<Option<JointLoad>>> = vec![Vec::with_capacity(n_frames); n_joints];
+    let mut out: Vec<Vec<Option<JointLoad>>> = (0..n_joints)
+        .map(|_| Vec::with_capacity(n_frames))
+        .collect();
     let mut scratch = Scratch::new(n_seg, n_joints);
     let mut states = vec![None; n_seg];
     let mut centres = vec![None; n_joints];
@@ -108,8 +110,8 @@ pub fn joint_loads(inp: &Inputs, n_frames: usize) -> Vec<Vec<Option<JointLoad>>>
             states[s] = inp.states[s][t];
             external[s] = inp.external[s][t];
         }
-        for j in 0..n_joints {
-            centres[j] = inp.centres[j][t];
+        for (c, all) in centres.iter_mut().zip(inp.centres) {
+            *c = all[t];
         }
         frame_loads(
             inp.bodies,
@@ -172,7 +174,11 @@ pub fn frame_loads(
         let load = if scratch.child_missing[s] {
             None
         } else {
-            match (states[s].as_ref(), centres[j].as_ref(), external[s].as_ref()) {
+            match (
+                states[s].as_ref(),
+                centres[j].as_ref(),
+                external[s].as_ref(),
+            ) {
                 (Some(st), Some(rj), Some(ext)) => {
                     Some(solve(b, st, rj, &scratch.child_sum[s], ext, gravity))
                 }

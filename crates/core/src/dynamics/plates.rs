@@ -388,11 +388,11 @@ fn wire<'a>(trial: &'a Trial, plate: usize, p: &ForcePlatform) -> Result<Wired<'
         let ch = match p.channels.get(k) {
             None => {
                 return Err(missing(format!(
-                    "is not given (CHANNEL lists {} channels for a type-{} platform, which needs {})",
-                    p.channels.len(),
-                    p.kind,
-                    roles.len()
-                )))
+                "is not given (CHANNEL lists {} channels for a type-{} platform, which needs {})",
+                p.channels.len(),
+                p.kind,
+                roles.len()
+            )))
             }
             Some(None) => return Err(missing("is 0 or names no analog channel".into())),
             Some(Some(c)) => *c,
@@ -452,7 +452,7 @@ enum Decoder {
         az0: f64,
     },
     Type4 {
-        cal: Matrix6<f64>,
+        cal: Box<Matrix6<f64>>,
         origin: Vector3<f64>,
         moment_scale: f64,
     },
@@ -488,7 +488,7 @@ impl Decoder {
                 origin,
                 moment_scale,
             } => {
-                let out = cal * Vector6::from_column_slice(&v[..6]);
+                let out = **cal * Vector6::from_column_slice(&v[..6]);
                 let f = Vector3::new(out[0], out[1], out[2]);
                 let m = Vector3::new(out[3], out[4], out[5]) * *moment_scale + f.cross(origin);
                 (f, m)
@@ -519,7 +519,7 @@ fn decoder(trial: &Trial, plate: usize, p: &ForcePlatform) -> Result<Decoder, Pl
                 });
             }
             // Stored column by column: value k is row k % 6, column k / 6.
-            let cal = Matrix6::from_column_slice(values);
+            let cal = Box::new(Matrix6::from_column_slice(values));
             Decoder::Type4 {
                 cal,
                 origin,
@@ -658,10 +658,7 @@ pub fn plate_samples(
             if count >= 20 {
                 for (c, o) in offsets.iter_mut().enumerate() {
                     if is_offset(c) {
-                        let s: f64 = (0..n)
-                            .filter(|&i| far[i])
-                            .map(|i| wired.values[c][i])
-                            .sum();
+                        let s: f64 = (0..n).filter(|&i| far[i]).map(|i| wired.values[c][i]).sum();
                         *o = s / count as f64;
                     }
                 }

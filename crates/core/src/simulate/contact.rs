@@ -51,6 +51,10 @@ use linkfit_data::trial::{Analog, AnalogChannel, ForcePlatform, Markers, Trial};
 /// Standard gravity (m/s²).
 const G: f64 = 9.80665;
 
+/// A ground reaction at an instant: force on the subject (N), centre of pressure (m) and free
+/// moment about the vertical (N·m), lab frame.
+type Load = (Vector3<f64>, Vector3<f64>, f64);
+
 /// A value with its first and second time derivatives.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct J {
@@ -207,7 +211,11 @@ fn angles(phi: J) -> [[J; 3]; 4] {
     let tau = std::f64::consts::TAU;
     let s = |a: f64, p: f64| (phi + J::c(p)).sin().k(a);
     let pelvis = [s(d(4.0), 0.0), s(d(5.0), 1.2), (phi.k(2.0)).sin().k(d(2.0))];
-    let hip = [s(d(8.0), 0.5), s(d(10.0), 1.0), J::c(d(5.0)) + phi.cos().k(d(25.0))];
+    let hip = [
+        s(d(8.0), 0.5),
+        s(d(10.0), 1.0),
+        J::c(d(5.0)) + phi.cos().k(d(25.0)),
+    ];
     let knee_flex = J::c(d(2.0))
         + bump(phi, 0.15 * tau, 8.0).k(d(14.0))
         + bump(phi, 0.72 * tau, 10.0).k(d(58.0));
@@ -547,7 +555,9 @@ impl Encoder {
                 };
             }
         }
-        let cal_inv = cal.try_inverse().unwrap_or_else(nalgebra::Matrix6::identity);
+        let cal_inv = cal
+            .try_inverse()
+            .unwrap_or_else(nalgebra::Matrix6::identity);
         Encoder {
             kind,
             centre,
@@ -584,8 +594,7 @@ impl Encoder {
             }
             4 => {
                 let mo = ms - fp.cross(&self.r);
-                let out =
-                    nalgebra::Vector6::new(fp.x, fp.y, fp.z, mo.x * mm, mo.y * mm, mo.z * mm);
+                let out = nalgebra::Vector6::new(fp.x, fp.y, fp.z, mo.x * mm, mo.y * mm, mo.z * mm);
                 (self.cal_inv * out).iter().copied().collect()
             }
             _ => {
@@ -659,7 +668,7 @@ fn add_plate(
     platforms: &mut Vec<ForcePlatform>,
     enc: &Encoder,
     corners: [[f64; 3]; 4],
-    loads: &dyn Fn(f64) -> Option<(Vector3<f64>, Vector3<f64>, f64)>,
+    loads: &dyn Fn(f64) -> Option<Load>,
     n_samples: usize,
     analog_rate: f64,
     noise: &mut Rng,
@@ -719,8 +728,9 @@ pub fn simulate_contact(opts: &ContactOptions) -> Result<ContactSimulation, SimE
             opts.analog_per_frame
         ));
     }
-    if !(opts.channel_noise_n.is_finite() && opts.channel_noise_n >= 0.0)
-        || !opts.channel_offset_n.is_finite()
+    if !(opts.channel_noise_n.is_finite()
+        && opts.channel_noise_n >= 0.0
+        && opts.channel_offset_n.is_finite())
     {
         return bad("channel noise and offset must be finite (noise ≥ 0)".into());
     }
@@ -859,15 +869,13 @@ pub fn simulate_contact(opts: &ContactOptions) -> Result<ContactSimulation, SimE
         channels,
     });
     trial.force_platforms = platforms;
-    trial.source = format!(
-        "simulated paper-right-leg with contact (seed {})",
-        wo.seed
-    );
+    trial.source = format!("simulated paper-right-leg with contact (seed {})", wo.seed);
 
     // Exact states and joint loads.
     let g = -up * G;
-    let mut states: Vec<Vec<StateTruth>> = vec![Vec::with_capacity(n); 4];
-    let mut centres: Vec<Vec<[f64; 3]>> = vec![Vec::with_capacity(n); 3];
+    let cap = if keep { n } else { 0 };
+    let mut states: Vec<Vec<StateTruth>> = (0..4).map(|_| Vec::with_capacity(cap)).collect();
+    let mut centres: Vec<Vec<[f64; 3]>> = (0..3).map(|_| Vec::with_capacity(cap)).collect();
     let mut joints: Vec<JointLoadTruth> = ["hip", "knee", "ankle"]
         .iter()
         .map(|j| JointLoadTruth {
@@ -880,7 +888,13 @@ pub fn simulate_contact(opts: &ContactOptions) -> Result<ContactSimulation, SimE
     for f in 0..if keep { n } else { 0 } {
         let t = f as f64 / rate;
         let bones = walk.bones(t);
-        let mut st = [(Vector3::zeros(), Vector3::zeros(), Vector3::zeros(), Vector3::zeros(), Matrix3::zeros()); 4];
+        let mut st = [(
+            Vector3::zeros(),
+            Vector3::zeros(),
+            Vector3::zeros(),
+            Vector3::zeros(),
+            Matrix3::zeros(),
+        ); 4];
         for (s, (o, a)) in bones.iter().enumerate() {
             let c_local = Vector3::from(inertia[s].com_m);
             let c = o.add(&a.apply(&c_local));
@@ -989,8 +1003,7 @@ pub fn simulate_standing(opts: &StandingOptions) -> Result<StandingSimulation, S
     if opts.frames < 10 || !(opts.rate_hz.is_finite() && opts.rate_hz > 0.0) {
         return bad("standing: at least 10 frames at a positive rate".into());
     }
-    if !(opts.body_mass_kg.is_finite() && opts.body_mass_kg > 1.0) || opts.analog_per_frame == 0
-    {
+    if !(opts.body_mass_kg.is_finite() && opts.body_mass_kg > 1.0) || opts.analog_per_frame == 0 {
         return bad("standing: a positive body mass and analog rate".into());
     }
     // The walk's right-leg geometry, mirrored for the left leg (z → −z in the bone frames).
@@ -1019,12 +1032,13 @@ pub fn simulate_standing(opts: &StandingOptions) -> Result<StandingSimulation, S
     let (lt, ls, lf) = leg(-1.0);
     let hip_l = Vector3::new(hip_r.x, hip_r.y, -hip_r.z);
     let mut poses = vec![(Vector3::zeros(), a_p); 7];
-    let chain = |o_p: Vector3<f64>, hip: Vector3<f64>, a: (Matrix3<f64>, Matrix3<f64>, Matrix3<f64>)| {
-        let o_t = o_p + a_p * hip;
-        let o_s = o_t + a.0 * knee;
-        let o_f = o_s + a.1 * ankle;
-        [(o_t, a.0), (o_s, a.1), (o_f, a.2)]
-    };
+    let chain =
+        |o_p: Vector3<f64>, hip: Vector3<f64>, a: (Matrix3<f64>, Matrix3<f64>, Matrix3<f64>)| {
+            let o_t = o_p + a_p * hip;
+            let o_s = o_t + a.0 * knee;
+            let o_f = o_s + a.1 * ankle;
+            [(o_t, a.0), (o_s, a.1), (o_f, a.2)]
+        };
     let rl = chain(Vector3::zeros(), hip_r, (rt, rs, rf));
     let ll = chain(Vector3::zeros(), hip_l, (lt, ls, lf));
     poses[1..4].copy_from_slice(&rl);

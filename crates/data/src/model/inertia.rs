@@ -356,8 +356,12 @@ mod tests {
         )
         .unwrap();
         assert_eq!(ok.table, Some((BsipTable::DeLevaMale, BsipPart::Thigh)));
-        let e = check(&file("table = \"de-leva-male\""), Some(BsipPart::Thigh), &point)
-            .unwrap_err();
+        let e = check(
+            &file("table = \"de-leva-male\""),
+            Some(BsipPart::Thigh),
+            &point,
+        )
+        .unwrap_err();
         assert!(e.contains("from = ... and to = ..."), "{e}");
         let e = check(
             &file("table = \"de-leva-male\"\nfrom = \"A\"\nto = \"B\""),

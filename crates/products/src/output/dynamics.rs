@@ -90,7 +90,10 @@ pub fn dynamics_csv(fit: &Fit, d: &Dynamics, w: &mut impl Write) -> std::io::Res
         buf.push(b',');
         push_fixed(&mut buf, fit.time_s(t), TIME_DECIMALS);
         for j in &d.joints {
-            for (v, dec) in [(&j.force[t], FORCE_DECIMALS), (&j.moment[t], MOMENT_DECIMALS)] {
+            for (v, dec) in [
+                (&j.force[t], FORCE_DECIMALS),
+                (&j.moment[t], MOMENT_DECIMALS),
+            ] {
                 for k in 0..3 {
                     push_opt(&mut buf, v.map(|v| v[k]), dec);
                 }
@@ -280,7 +283,12 @@ pub fn dynamics_text(model: &Model, d: &Dynamics, fit: &Fit) -> String {
         let r = &d.reactions[c.reaction];
         let who = match (&c.decision, c.segment) {
             (Decision::Excluded { reason, .. }, _) => format!("excluded: {reason}"),
-            (Decision::Automatic { median_distance_m, .. }, Some(seg)) => format!(
+            (
+                Decision::Automatic {
+                    median_distance_m, ..
+                },
+                Some(seg),
+            ) => format!(
                 "{} (centre of pressure a median {:.0} mm from its outline)",
                 model.segments[seg].name,
                 median_distance_m * 1e3
