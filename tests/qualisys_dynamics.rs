@@ -170,6 +170,11 @@ fn qualisys_plates_feet_and_stance_moments() {
         );
     }
     write_figure(d, &fitted);
+    // The report shows the plates and ground reactions in the replay and the dynamics plots.
+    let html = linkfit::report::render_html(&linkfit::report::ReportData::from_fitted(&fitted));
+    assert!(html.contains("<section id=\"dynamics\">"));
+    assert!(html.contains("\"plates\":[{\"corners\":["));
+    assert!(html.contains("l_knee moment (internal)") && html.contains("vertical ground reaction"));
 }
 
 fn write_figure(d: &Dynamics, f: &linkfit::Fitted) {

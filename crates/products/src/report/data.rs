@@ -55,6 +55,12 @@ pub struct ReportData {
     pub unestimated: Vec<UnestimatedFrame>,
     /// The paper's v-marker error figures, shown beside ours.
     pub paper_reference: Vec<PaperReference>,
+    /// With inverse dynamics: the force platforms for the replay.
+    #[serde(default)]
+    pub plates: Vec<super::dynamics::PlateSeries>,
+    /// With inverse dynamics: ground reactions, joint moments and powers over time.
+    #[serde(default)]
+    pub dynamics: Vec<super::dynamics::SeriesPlot>,
 }
 
 /// One segment (link) of the model.
@@ -282,6 +288,15 @@ impl ReportData {
             }
             for s in &mut self.angles {
                 s.values_deg = take_every(&s.values_deg, k);
+            }
+            for p in &mut self.plates {
+                p.cop = take_every(&p.cop, k);
+                p.force = take_every(&p.force, k);
+            }
+            for s in &mut self.dynamics {
+                for l in &mut s.lines {
+                    l.1 = take_every(&l.1, k);
+                }
             }
             self.display_step = self.display_step.max(1) * k;
         }

@@ -49,7 +49,11 @@ impl ReportData {
     /// model, fit and kinematics. The skin grid is not computed here (see
     /// [`linkfit_core::skin::analyse_fitted`] and [`crate::skin::output::report_grid`]).
     pub fn from_fitted(f: &Fitted) -> ReportData {
-        ReportData::from_fit(&f.trial, &f.model, &f.fit, f.kinematics.as_ref())
+        let mut d = ReportData::from_fit(&f.trial, &f.model, &f.fit, f.kinematics.as_ref());
+        if let Some(dy) = &f.dynamics {
+            super::dynamics::add_dynamics(&mut d, dy);
+        }
+        d
     }
 
     /// The report of `fit`, a fit of `trial` (labels already the model's) to `model`, with its

@@ -4,7 +4,8 @@
 //! rigid-link model with the markers, v-markers, joint centres and local axes (a small
 //! hand-written canvas viewer, `viewer.js`); SVG plots drawn here in Rust ([`svg`]) of marker
 //! and v-marker trajectories, v-marker error time courses, joint angles and the skin-motion
-//! sensitivity grid; and tables of the model, joints with their diagnostics and warnings,
+//! sensitivity grid, and with inverse dynamics the plates and ground-reaction vectors in the
+//! replay and plots of ground reactions, joint moments and powers ([`dynamics`]); and tables of the model, joints with their diagnostics and warnings,
 //! segment lengths, v-marker error statistics beside the paper's figures, and the frames that
 //! could not be estimated.
 //!
@@ -26,6 +27,7 @@
 //! ```
 
 mod data;
+pub mod dynamics;
 mod from_fit;
 mod page;
 pub mod svg;

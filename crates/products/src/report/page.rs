@@ -44,6 +44,7 @@ pub(crate) fn render(d: &ReportData) -> String {
     error_section(&mut h, d);
     angle_section(&mut h, d);
     skin_section(&mut h, d);
+    super::dynamics::dynamics_section(&mut h, d, PLOT_MAX_POINTS);
     tables_section(&mut h, d);
     display_note(&mut h, d, stride);
     h.push_str("</main>\n<footer><div>Written by linkfit ");
@@ -833,7 +834,9 @@ fn replay_json(d: &ReportData, stride: usize) -> String {
         }
         j.push_str("]}");
     }
-    j.push_str("]}");
+    j.push(']');
+    j.push_str(&super::dynamics::replay_plates(d, &frames));
+    j.push('}');
     j
 }
 

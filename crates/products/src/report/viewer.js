@@ -4,7 +4,9 @@
 // Data: the JSON in <script id="replay-data">, written by src/report/page.rs:
 //   t: times (s); up: [axis, sign] of the lab's vertical, guessed from the data;
 //   segments [{name, parent}], joints [{name, parent, child, p}], markers / vmarkers
-//   [{label, segment, p}], links [{segment, p}].
+//   [{label, segment, p}], links [{segment, p}], plates [{corners, cop, f}] (with inverse
+//   dynamics: corners 12 numbers in 0.1 mm, per frame the centre of pressure in 0.1 mm and the
+//   ground reaction in 0.1 N, nulls when unloaded).
 //   Point series p are flat [x, y, z, x, y, z, ...] in 0.1 mm, null when missing; a link's p is
 //   12 numbers per frame: origin (0.1 mm) then the posture A row-major (units of 1e-4).
 // Coordinates: lab (as in the file) -> view (z up, by the "up" choice) -> camera (orbit).
@@ -163,6 +165,7 @@
     }
     drawFloor();
     if (n) {
+      drawPlates(f);
       drawLinks(f);
       drawPoints(f);
     } else {
@@ -209,6 +212,23 @@
         var tip = [p.o[0] + len * p.A[k], p.o[1] + len * p.A[3 + k], p.o[2] + len * p.A[6 + k]];
         line(toView(p.o), toView(tip), colours[k], 2.5);
       }
+    }
+  }
+
+  // Force plates: outlines on the floor, and the ground reaction as an arrow from the centre
+  // of pressure, 1 mm per newton.
+  function drawPlates(f) {
+    var plates = D.plates || [];
+    for (var i = 0; i < plates.length; i++) {
+      var c = plates[i].corners, q = [];
+      for (var k = 0; k < 4; k++) q.push(toView([c[3 * k] * 1e-4, c[3 * k + 1] * 1e-4, c[3 * k + 2] * 1e-4]));
+      for (k = 0; k < 4; k++) line(q[k], q[(k + 1) % 4], "#adb5bd", 2);
+      var cop = point(plates[i].cop, f), fr = point(plates[i].f, f);
+      if (!cop || !fr) continue;
+      var tip = [cop[0] + fr[0], cop[1] + fr[1], cop[2] + fr[2]];   // point() of 0.1 N: 1 mm per N
+      line(toView(cop), toView(tip), "#c92a2a", 3);
+      var p = project(toView(cop));
+      if (p) { ctx.fillStyle = "#c92a2a"; ctx.beginPath(); ctx.arc(p[0], p[1], 4, 0, 2 * Math.PI); ctx.fill(); }
     }
   }
 
