@@ -338,3 +338,77 @@ fn noise_and_an_offset_removed_by_the_zero_baseline() {
         assert!(worst < 15.0, "{}: {worst} N", p.name);
     }
 }
+
+/// The clinical moments are the generalised forces of the clinical angles: the joint power
+/// `M · (ω_distal − ω_proximal)` equals `Σ Qᵢ q̇ᵢ` with `q̇ᵢ` the angles' rates (differentiated
+/// here by central differences), for both Euler sequences; and the moment columns in the
+/// proximal, distal and lab frames are one vector turned by the segments' postures.
+#[test]
+fn clinical_moments_are_the_angles_generalised_forces_and_frames_agree() {
+    let sim = simulate_contact(&ContactOptions::default()).unwrap();
+    for angles in [
+        linkfit::request::AngleSequence::Xyz,
+        linkfit::request::AngleSequence::Isb,
+    ] {
+        let mut req = linkfit::FitRequest::new("walk.c3d", "paper-right-leg");
+        req.angles = angles;
+        let mut runs = Vec::new();
+        for frame in [
+            linkfit::request::MomentFrame::Lab,
+            linkfit::request::MomentFrame::Proximal,
+            linkfit::request::MomentFrame::Distal,
+        ] {
+            req.dynamics = Some(linkfit::request::DynamicsRequest {
+                mass_kg: Some(75.0),
+                moments_in: frame,
+                ..Default::default()
+            });
+            let model = linkfit::model::load("paper-right-leg").unwrap();
+            runs.push(
+                linkfit::pipeline::run_trial(&req, model, None, sim.trial.clone(), None).unwrap(),
+            );
+        }
+        let f = &runs[0];
+        let d = f.dynamics.as_ref().unwrap();
+        let k = f.kinematics.as_ref().unwrap();
+        let rate = f.fit.point_rate_hz;
+        for (ji, j) in d.joints.iter().enumerate() {
+            let ang = &k.joints[ji];
+            let peak = j.power.iter().flatten().fold(0.0f64, |a, p| a.max(p.abs()));
+            let mut worst = 0.0f64;
+            for t in 2..f.fit.n_frames - 2 {
+                let (Some(p), Some(q), Some(a0), Some(a1)) = (
+                    j.power[t],
+                    j.clinical[t],
+                    ang.clinical(t - 1, k.sequence),
+                    ang.clinical(t + 1, k.sequence),
+                ) else {
+                    continue;
+                };
+                let sum: f64 = (0..3).map(|c| q[c] * (a1[c] - a0[c]) * rate / 2.0).sum();
+                worst = worst.max((sum - p).abs());
+            }
+            eprintln!(
+                "{angles:?} {}: |P − Σ Q q̇| ≤ {:.2e} of the peak power {peak:.1} W",
+                j.name,
+                worst / peak
+            );
+            // Central differences of the angles at 300 Hz: about 1e-3 where the knee flexes fast.
+            assert!(worst / peak < 4e-3, "{}: {worst}", j.name);
+            // Frames: proximal = A_pᵀ lab, distal = A_cᵀ lab.
+            let (prox, dist) = (
+                &runs[1].dynamics.as_ref().unwrap().joints[ji],
+                &runs[2].dynamics.as_ref().unwrap().joints[ji],
+            );
+            for t in (10..f.fit.n_frames - 10).step_by(97) {
+                let (Some(l), Some(p), Some(c)) = (j.moment[t], prox.moment[t], dist.moment[t])
+                else {
+                    continue;
+                };
+                let ap = k.segments[j.parent].poses.poses[t].unwrap().rotation;
+                let ac = k.segments[j.child].poses.poses[t].unwrap().rotation;
+                assert!((ap * p - l).norm() < 1e-9 && (ac * c - l).norm() < 1e-9);
+            }
+        }
+    }
+}
