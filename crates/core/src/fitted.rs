@@ -27,4 +27,8 @@ pub struct Fitted {
     pub notes: Vec<String>,
     /// Inverse dynamics, when the request asks for it.
     pub dynamics: Option<Dynamics>,
+    /// What the reader said about the trial file: a header that disagrees with the data, a
+    /// frame count taken from another parameter... (`linkfit_io::Recording::warnings`); empty
+    /// for a trial made in memory. `summary.json` lists them first under `warnings`.
+    pub read_warnings: Vec<String>,
 }

@@ -17,11 +17,11 @@ use std::io::Write;
 
 use serde_json::{json, Value};
 
-use super::number::{push_fixed, push_u64};
 use linkfit_core::dynamics::{Decision, Dynamics, ReactionSource};
 use linkfit_core::estimate::angles::clinical_names;
 use linkfit_core::estimate::Fit;
 use linkfit_data::model::Model;
+use linkfit_io::number::{push_fixed, push_u64};
 
 const FORCE_DECIMALS: u32 = 3;
 const MOMENT_DECIMALS: u32 = 4;
