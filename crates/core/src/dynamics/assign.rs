@@ -375,7 +375,7 @@ pub fn assign_contacts(
                             continue;
                         };
                         if height(&p) > lowest[k] + opts.down_m
-                            || speed(m, t).map_or(true, |v| v > opts.still_m_s)
+                            || speed(m, t).is_none_or(|v| v > opts.still_m_s)
                         {
                             continue;
                         }

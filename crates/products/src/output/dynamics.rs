@@ -134,10 +134,10 @@ fn peaks(v: impl Iterator<Item = Option<f64>>) -> Option<((f64, usize), (f64, us
     let mut lo: Option<(f64, usize)> = None;
     for (t, x) in v.enumerate() {
         let Some(x) = x else { continue };
-        if hi.map_or(true, |h| x > h.0) {
+        if hi.is_none_or(|h| x > h.0) {
             hi = Some((x, t));
         }
-        if lo.map_or(true, |l| x < l.0) {
+        if lo.is_none_or(|l| x < l.0) {
             lo = Some((x, t));
         }
     }
