@@ -803,7 +803,7 @@ pub fn solve(
             leg_length_m: leg_lengths[ji],
         })
         .collect();
-    let mut scratch = newton_euler::Scratch::new(n_seg, n_joints);
+    let mut work = newton_euler::Workspace::new(n_seg, n_joints);
     let mut states_t: Vec<Option<BodyState>> = vec![None; n_seg];
     let mut centres_t: Vec<Option<Vector3<f64>>> = vec![None; n_joints];
     let mut external_t: Vec<Option<Wrench>> = vec![None; n_seg];
@@ -845,10 +845,10 @@ pub fn solve(
             &centres_t,
             &external_t,
             &gravity,
-            &mut scratch,
+            &mut work,
         );
         for (ji, (j, jd)) in model.joints.iter().zip(joints.iter_mut()).enumerate() {
-            let load = scratch.loads[ji];
+            let load = work.loads[ji];
             jd.lab.push(load);
             match (load, states_t[j.parent], states_t[j.child]) {
                 (Some(l), Some(p), Some(c)) => {

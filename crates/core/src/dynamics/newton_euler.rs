@@ -101,7 +101,7 @@ pub fn joint_loads(inp: &Inputs, n_frames: usize) -> Vec<Vec<Option<JointLoad>>>
     let mut out: Vec<Vec<Option<JointLoad>>> = (0..n_joints)
         .map(|_| Vec::with_capacity(n_frames))
         .collect();
-    let mut scratch = Scratch::new(n_seg, n_joints);
+    let mut work = Workspace::new(n_seg, n_joints);
     let mut states = vec![None; n_seg];
     let mut centres = vec![None; n_joints];
     let mut external = vec![None; n_seg];
@@ -120,9 +120,9 @@ pub fn joint_loads(inp: &Inputs, n_frames: usize) -> Vec<Vec<Option<JointLoad>>>
             &centres,
             &external,
             &inp.gravity,
-            &mut scratch,
+            &mut work,
         );
-        for (o, l) in out.iter_mut().zip(&scratch.loads) {
+        for (o, l) in out.iter_mut().zip(&work.loads) {
             o.push(*l);
         }
     }
@@ -131,17 +131,17 @@ pub fn joint_loads(inp: &Inputs, n_frames: usize) -> Vec<Vec<Option<JointLoad>>>
 
 /// Work space of [`frame_loads`], reused from frame to frame.
 #[derive(Debug, Clone)]
-pub struct Scratch {
+pub struct Workspace {
     /// The joint loads of the last frame solved, per joint.
     pub loads: Vec<Option<JointLoad>>,
     child_sum: Vec<Wrench>,
     child_missing: Vec<bool>,
 }
 
-impl Scratch {
+impl Workspace {
     /// For `n_seg` segments and `n_joints` joints.
-    pub fn new(n_seg: usize, n_joints: usize) -> Scratch {
-        Scratch {
+    pub fn new(n_seg: usize, n_joints: usize) -> Workspace {
+        Workspace {
             loads: vec![None; n_joints],
             child_sum: vec![Wrench::zero(); n_seg],
             child_missing: vec![false; n_seg],
@@ -149,7 +149,7 @@ impl Scratch {
     }
 }
 
-/// The joint loads of one frame into `scratch.loads`: per segment its state and external
+/// The joint loads of one frame into `work.loads`: per segment its state and external
 /// wrench (`None`: unknown), per joint its centre (m, lab).
 #[inline]
 pub fn frame_loads(
@@ -159,19 +159,19 @@ pub fn frame_loads(
     centres: &[Option<Vector3<f64>>],
     external: &[Option<Wrench>],
     gravity: &Vector3<f64>,
-    scratch: &mut Scratch,
+    work: &mut Workspace,
 ) {
     // Per segment, the sum over its children of (F_k, M_k + r_k × F_k), i.e. the children's
     // loads as a wrench about the origin, and whether any is missing.
-    scratch
+    work
         .child_sum
         .iter_mut()
         .for_each(|w| *w = Wrench::zero());
-    scratch.child_missing.iter_mut().for_each(|m| *m = false);
+    work.child_missing.iter_mut().for_each(|m| *m = false);
     for s in (0..bodies.len()).rev() {
         let b = &bodies[s];
         let Some(j) = b.proximal_joint else { continue };
-        let load = if scratch.child_missing[s] {
+        let load = if work.child_missing[s] {
             None
         } else {
             match (
@@ -180,19 +180,19 @@ pub fn frame_loads(
                 external[s].as_ref(),
             ) {
                 (Some(st), Some(rj), Some(ext)) => {
-                    Some(solve(b, st, rj, &scratch.child_sum[s], ext, gravity))
+                    Some(solve(b, st, rj, &work.child_sum[s], ext, gravity))
                 }
                 _ => None,
             }
         };
-        scratch.loads[j] = load;
+        work.loads[j] = load;
         let p = joint_parent[j];
         match (load, centres[j]) {
             (Some(l), Some(rj)) => {
-                scratch.child_sum[p].force += l.force;
-                scratch.child_sum[p].moment += l.moment + rj.cross(&l.force);
+                work.child_sum[p].force += l.force;
+                work.child_sum[p].moment += l.moment + rj.cross(&l.force);
             }
-            _ => scratch.child_missing[p] = true,
+            _ => work.child_missing[p] = true,
         }
     }
 }
