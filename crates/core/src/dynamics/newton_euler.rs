@@ -163,10 +163,7 @@ pub fn frame_loads(
 ) {
     // Per segment, the sum over its children of (F_k, M_k + r_k × F_k), i.e. the children's
     // loads as a wrench about the origin, and whether any is missing.
-    work
-        .child_sum
-        .iter_mut()
-        .for_each(|w| *w = Wrench::zero());
+    work.child_sum.iter_mut().for_each(|w| *w = Wrench::zero());
     work.child_missing.iter_mut().for_each(|m| *m = false);
     for s in (0..bodies.len()).rev() {
         let b = &bodies[s];
