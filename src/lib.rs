@@ -18,7 +18,8 @@
 //! in anatomical frames with clinical joint angles (Step 3). [`solver::solve_global`] refits the
 //! whole chain to all markers at once, frame by frame, with the model's joint types (spherical,
 //! hinge, universal), returning a fit of the same shape. [`skin`] measures how marker slip
-//! moves the posture (the paper's Sec. III-B). [`output`] writes the results, [`report`] draws
+//! moves the posture (the paper's Sec. III-B). [`dynamics`] computes joint forces, moments and
+//! powers by inverse dynamics from the fitted chain and the force platforms. [`output`] writes the results, [`report`] draws
 //! them, [`export`] hands them to OpenSim, C3D readers and animation tools; [`pipeline`] chains
 //! the stages for one trial and [`batch`] for many; [`simulate`] makes trials with known answers.
 //!
@@ -29,7 +30,7 @@
 //!
 //! 1. `linkfit-data`: [`trial`], [`model`], [`request`] — plain types;
 //! 2. `linkfit-io`: [`io`] — C3D, TRC and CSV readers and writers;
-//! 3. `linkfit-core`: [`condition`], [`estimate`], [`solver`], [`skin`], [`simulate`] — no I/O;
+//! 3. `linkfit-core`: [`condition`], [`estimate`], [`solver`], [`dynamics`], [`skin`], [`simulate`] — no I/O;
 //! 4. `linkfit-products`: [`output`], [`export`], [`report`], [`inspect`];
 //! 5. `linkfit-app`: [`pipeline`], [`batch`];
 //! 6. front ends: the `linkfit` command line (feature `cli`, on by default), Python.
@@ -52,8 +53,8 @@
 //! ```
 
 pub use linkfit_app::{batch, pipeline};
-pub use linkfit_core::{condition, estimate, simulate, solver, Fitted};
-pub use linkfit_data::{model, request, trial};
+pub use linkfit_core::{condition, dynamics, estimate, simulate, solver, Fitted};
+pub use linkfit_data::{loads, model, request, trial};
 pub use linkfit_io as io;
 pub use linkfit_products::{export, inspect, output, report};
 

@@ -20,7 +20,10 @@ use linkfit_io::{c3d::Parameters, Recording};
 
 use linkfit_core::solver::{GlobalError, GlobalOptions, MarkerPositions};
 pub use linkfit_core::{ComparedFit, Fitted};
-pub use linkfit_data::{AngleSequence, FitRequest, MarkerSource, SolverChoice};
+pub use linkfit_data::{
+    AngleSequence, DynamicsRequest, FitRequest, MarkerSource, MomentFrame, PlateAssignment,
+    SolverChoice,
+};
 
 /// A fitted trial ([`Fitted`], which it dereferences to) with what is particular to its file's
 /// format: the C3D parameter section, which `fit.c3d` preserves.
@@ -72,6 +75,9 @@ pub enum PipelineError {
     /// The request contradicts itself.
     #[error("{0}")]
     Request(String),
+    /// Inverse dynamics.
+    #[error(transparent)]
+    Dynamics(#[from] linkfit_core::dynamics::DynamicsError),
 }
 
 /// Reads the trial `path` and names it as its source, with messages that say what to do: a
@@ -121,7 +127,14 @@ pub fn run(req: &FitRequest) -> Result<FittedTrial, PipelineError> {
         .as_deref()
         .map(|s| read_named(Path::new(s)))
         .transpose()?;
-    let mut fitted = run_trial(req, model, map.as_ref(), rec.trial, static_trial)?;
+    let mut fitted = run_trial_with(
+        req,
+        model,
+        map.as_ref(),
+        rec.trial,
+        static_trial,
+        rec.c3d.as_ref(),
+    )?;
     fitted.read_warnings = rec.warnings;
     Ok(FittedTrial {
         fitted,
@@ -136,8 +149,21 @@ pub fn run_trial(
     req: &FitRequest,
     model: Model,
     map: Option<&LabelMap>,
+    trial: Trial,
+    static_trial: Option<Trial>,
+) -> Result<Fitted, PipelineError> {
+    run_trial_with(req, model, map, trial, static_trial, None)
+}
+
+/// [`run_trial`], with the trial file's C3D parameter section (where inverse dynamics looks for
+/// the body mass when the request gives none).
+pub fn run_trial_with(
+    req: &FitRequest,
+    model: Model,
+    map: Option<&LabelMap>,
     mut trial: Trial,
     static_trial: Option<Trial>,
+    c3d: Option<&Parameters>,
 ) -> Result<Fitted, PipelineError> {
     let mut notes = Vec::new();
     linkfit_data::model::labels::apply(&mut trial, &model, map)?;
@@ -255,6 +281,37 @@ pub fn run_trial(
         }),
         None => None,
     };
+    let dynamics = match &req.dynamics {
+        Some(d) => {
+            // Inertial parameters live in the anatomical frames; a model without them uses
+            // its link frames.
+            let link_kin;
+            let kin = match &kinematics {
+                Some(k) => k,
+                None => {
+                    let opts = AnatomyOptions {
+                        tentative: true,
+                        ..AnatomyOptions::default()
+                    };
+                    link_kin =
+                        linkfit_core::estimate::anatomical_kinematics(&trial, &model, &fit, &opts)?;
+                    &link_kin
+                }
+            };
+            let dy = crate::dynamics::run_dynamics(req, d, &trial, &model, &fit, kin, c3d)?;
+            for w in &dy.warnings {
+                notes.push(format!("dynamics: {w}"));
+            }
+            if req.lowpass_hz.is_none() {
+                notes.push(
+                    "dynamics: the markers were not low-passed: accelerations (twice-differentiated positions) amplify their noise; give --lowpass HZ (6 Hz is usual for walking)"
+                        .into(),
+                );
+            }
+            Some(dy)
+        }
+        None => None,
+    };
     Ok(Fitted {
         request: req.clone(),
         trial,
@@ -265,6 +322,7 @@ pub fn run_trial(
         compared,
         conditioning,
         notes,
+        dynamics,
         read_warnings: Vec::new(),
     })
 }
@@ -276,6 +334,7 @@ pub fn write_outputs(dir: &Path, f: &Fitted) -> Result<Vec<PathBuf>, linkfit_io:
     let extras = linkfit_products::output::Extras {
         kinematics: f.kinematics.as_ref(),
         conditioning: Some((&f.model, &f.conditioning)),
+        dynamics: f.dynamics.as_ref().map(|d| (&f.model, d)),
         input: Some(&input),
         read_warnings: &f.read_warnings,
         solver: Some((f.request.solver, f.global.as_ref())),

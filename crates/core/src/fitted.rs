@@ -4,6 +4,7 @@
 use linkfit_data::{FitRequest, Model, SolverChoice, Trial};
 
 use crate::condition::ConditionReport;
+use crate::dynamics::Dynamics;
 use crate::estimate::{Fit, Kinematics};
 use crate::solver::GlobalReport;
 
@@ -29,6 +30,8 @@ pub struct Fitted {
     pub conditioning: ConditionReport,
     /// Lines for the user: what calibration reconstructed, regression distances.
     pub notes: Vec<String>,
+    /// Inverse dynamics, when the request asks for it.
+    pub dynamics: Option<Dynamics>,
     /// What the reader said about the trial file: a header that disagrees with the data, a
     /// frame count taken from another parameter... (`linkfit_io::Recording::warnings`); empty
     /// for a trial made in memory. `summary.json` lists them first under `warnings`.

@@ -9,10 +9,14 @@
 //!
 //! This crate does no I/O except reading model and label-map files, and knows no trial format.
 
+pub mod loads;
 pub mod model;
 pub mod request;
 pub mod trial;
 
 pub use model::Model;
-pub use request::{AngleSequence, FitRequest, MarkerSource, SolverChoice};
+pub use request::{
+    AngleSequence, DynamicsRequest, FitRequest, MarkerSource, MomentFrame, PlateAssignment,
+    SolverChoice,
+};
 pub use trial::{Markers, Trial};

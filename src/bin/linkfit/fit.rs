@@ -120,6 +120,9 @@ pub struct Args {
     /// Signal conditioning: --fill-gaps, --lowpass.
     #[command(flatten)]
     pub conditioning: crate::condition_args::ConditionArgs,
+    /// Inverse dynamics: --dynamics, --mass, --grf, --grf-setup, --plate, --moments-in.
+    #[command(flatten)]
+    pub dynamics: crate::dynamics_args::DynamicsArgs,
     /// Also write `OUT/report.html`, the self-contained HTML report.
     #[arg(long)]
     pub report: bool,
@@ -128,13 +131,19 @@ pub struct Args {
     #[arg(long, value_name = "SEGMENT", requires = "report")]
     pub skin: Option<String>,
     /// Also write exports, comma separated: `mot` (`OUT/angles.mot`), `c3d` (`OUT/fit.c3d`),
-    /// `bvh` (`OUT/fit.bvh`), or `all`.
+    /// `bvh` (`OUT/fit.bvh`), `sto` (with --dynamics: `OUT/inverse_dynamics.sto`), or `all`.
     #[arg(long, value_parser = crate::export::parse_formats)]
     pub export: Option<crate::export::Formats>,
 }
 
 /// Runs `linkfit fit`.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    if let Some(f) = &args.export {
+        // `all` includes sto, which a fit without dynamics skips; naming it alone is a mistake.
+        if f.0 == [linkfit::export::ExportFormat::Sto] && !args.dynamics.dynamics {
+            anyhow::bail!("--export sto writes the joint moments of inverse dynamics: add --dynamics (and --mass KG)");
+        }
+    }
     // The model and the map first: their errors do not depend on the output folder.
     let model = linkfit::model::load(&args.model)?;
     let map = args
@@ -151,6 +160,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(m) = args.map.as_ref() {
         all_inputs.push(m.clone());
     }
+    all_inputs.extend(args.dynamics.inputs());
     batch::prepare_output(&args.out, &all_inputs, args.force)?;
     let static_trial = args
         .static_trial
@@ -173,8 +183,14 @@ fn run_single(
 ) -> anyhow::Result<()> {
     let rec = linkfit::pipeline::read_recording(trial_path)?;
     let req = request(args, trial_path);
-    let mut fitted =
-        linkfit::pipeline::run_trial(&req, model, map.as_ref(), rec.trial, static_trial)?;
+    let mut fitted = linkfit::pipeline::run_trial_with(
+        &req,
+        model,
+        map.as_ref(),
+        rec.trial,
+        static_trial,
+        rec.c3d.as_ref(),
+    )?;
     fitted.read_warnings = rec.warnings;
     for w in &fitted.read_warnings {
         eprintln!("warning: {}: {w}", trial_path.display());
@@ -196,6 +212,12 @@ fn run_single(
         "{}",
         linkfit::output::conditioning_text(&fitted.conditioning, &fitted.model)
     );
+    if let Some(d) = &fitted.dynamics {
+        print!(
+            "{}",
+            linkfit::output::dynamics::dynamics_text(&fitted.model, d, &fitted.fit)
+        );
+    }
     println!("\nwrote:");
     for p in written {
         println!("  {}", p.display());
@@ -243,6 +265,7 @@ fn request(args: &Args, trial: &Path) -> FitRequest {
             MarkerPositions::Trial => MarkerSource::Trial,
             MarkerPositions::Static => MarkerSource::Static,
         },
+        dynamics: args.dynamics.request(),
     }
 }
 

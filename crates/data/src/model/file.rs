@@ -91,6 +91,10 @@
 //!   spherical joint, or `second_axis` on a hinge, is an error.
 //! - **Segment `weights`** (optional): `{ "R.ASIS" = 10, ... }`, the global solver's weight of
 //!   each named marker of the segment (positive; 1 for the others; only ratios matter).
+//! - **`inertia`** (optional): the segment's inertial parameters for inverse dynamics, from a
+//!   table (de Leva 1996 male or female, Dempster/Winter) between two points of the segment, or
+//!   explicit (mass, centre of mass, inertia tensor in the anatomical frame); see
+//!   [`crate::model::inertia`].
 //! - Unknown keys are errors (a misspelt `prior` must not be silently ignored).
 //!
 //! After loading, segments are ordered parents first (`segments[0]` is the root; siblings keep
@@ -135,6 +139,7 @@ pub(crate) struct SegmentFile {
     pub anatomical: Option<Spanned<AnatomicalFile>>,
     #[serde(default)]
     pub weights: Option<Spanned<toml::value::Table>>,
+    pub inertia: Option<Spanned<super::inertia::InertiaFile>>,
 }
 
 /// An `anatomical` table as written.
@@ -338,7 +343,7 @@ pub fn parse_triad_point(s: &str) -> Result<Point, String> {
 }
 
 /// `s` as a TOML basic string, quoted and escaped.
-fn quote(s: &str) -> String {
+pub(crate) fn quote(s: &str) -> String {
     let mut out = String::with_capacity(s.len() + 2);
     out.push('"');
     for c in s.chars() {
@@ -418,6 +423,9 @@ impl Model {
                 out.push_str(&format!("origin = {}\n", quote(&a.origin.to_string())));
                 out.push_str(&format!("first = {}\n", axis(&a.first)));
                 out.push_str(&format!("second = {}\n", axis(&a.second)));
+            }
+            if let Some(i) = &s.inertia {
+                out.push_str(&i.to_toml());
             }
         }
         for j in &self.joints {

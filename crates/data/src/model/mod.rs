@@ -10,10 +10,12 @@
 pub mod check;
 mod error;
 pub mod file;
+pub mod inertia;
 pub mod labels;
 
 pub use error::ModelError;
 pub use file::{from_toml_str, load, load_file};
+pub use inertia::{BsipPart, BsipTable, InertiaDef, MassSpec};
 pub use labels::LabelMap;
 
 /// A named point over a trial's markers, as used in triads and joint priors.
@@ -102,6 +104,8 @@ pub struct Segment {
     /// Per marker of [`Segment::markers`] (same order), its weight in the global solver's least
     /// squares (1 unless the model says otherwise; only ratios matter).
     pub weights: Vec<f64>,
+    /// The segment's inertial parameters for inverse dynamics ([`inertia`]), when declared.
+    pub inertia: Option<InertiaDef>,
 }
 
 /// A named point of an anatomical frame definition: a marker or landmark, a midpoint of

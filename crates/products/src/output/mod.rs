@@ -1,5 +1,6 @@
 //! The output folder of a fit: `summary.json`, `poses.csv`, `angles.csv`,
-//! `joint_centres.trc`, `vmarkers.trc`, `residuals.csv` (the global solver's), and the human
+//! `joint_centres.trc`, `vmarkers.trc`, `residuals.csv` (the global solver's), `dynamics.csv`
+//! (with inverse dynamics), and the human
 //! summary printed by `linkfit fit`.
 //!
 //! Every file is written atomically ([`linkfit_io::atomic::write_atomic`]: a temporary file
@@ -17,6 +18,7 @@
 //! [`write_fit_conditioned`] also records what was done in `summary.json` (see [`conditioning`]).
 
 pub mod conditioning;
+pub mod dynamics;
 mod global;
 mod kinematics;
 mod summary;
@@ -65,8 +67,12 @@ pub mod names {
     pub const C3D: &str = "fit.c3d";
     /// The BVH export ([`crate::export::bvh`]).
     pub const BVH: &str = "fit.bvh";
+    /// Inverse dynamics ([`super::dynamics`]).
+    pub const DYNAMICS: &str = "dynamics.csv";
+    /// The OpenSim inverse-dynamics export ([`crate::export::sto`]).
+    pub const STO: &str = "inverse_dynamics.sto";
     /// Every file above: those of the fit, the report and the exports.
-    pub const ALL: [&str; 10] = [
+    pub const ALL: [&str; 12] = [
         SUMMARY,
         POSES,
         ANGLES,
@@ -77,6 +83,8 @@ pub mod names {
         MOT,
         C3D,
         BVH,
+        DYNAMICS,
+        STO,
     ];
 }
 
@@ -90,6 +98,9 @@ pub struct Extras<'a> {
     /// Conditioning: `summary.json` gets the `conditioning` object and each segment's
     /// `filled_frames` ([`add_conditioning`]).
     pub conditioning: Option<(&'a Model, &'a ConditionReport)>,
+    /// Inverse dynamics: `dynamics.csv` is written and `summary.json` gets a `dynamics`
+    /// object ([`dynamics`]).
+    pub dynamics: Option<(&'a Model, &'a linkfit_core::dynamics::Dynamics)>,
     /// The request that made the fit, recorded under `input` in `summary.json` (as
     /// [`record_input`] does), so that `linkfit report` and `linkfit export` can redo it.
     pub input: Option<&'a FitRequest>,
@@ -169,6 +180,9 @@ pub fn write_output(dir: &Path, fit: &Fit, extras: Extras<'_>) -> Result<Vec<Pat
         if let Some((model, report)) = extras.conditioning {
             add_conditioning(&mut json, fit, model, report);
         }
+        if let (Some((model, d)), Some(obj)) = (extras.dynamics, json.as_object_mut()) {
+            obj.insert("dynamics".into(), dynamics::dynamics_json(fit, model, d));
+        }
         if let Some(obj) = json.as_object_mut() {
             if !extras.read_warnings.is_empty() {
                 if let Some(serde_json::Value::Array(list)) = obj.get_mut("warnings") {
@@ -221,19 +235,39 @@ pub fn write_output(dir: &Path, fit: &Fit, extras: Extras<'_>) -> Result<Vec<Pat
         Some((p, g)) => linkfit_io::atomic::write_atomic(p, |w| residuals_csv(fit, g, w)),
         None => Ok(()),
     };
+    let dynamics_csv = extras.dynamics.map(|_| dir.join(names::DYNAMICS));
+    let write_dynamics = || match (&dynamics_csv, extras.dynamics) {
+        (Some(p), Some((_, d))) => {
+            linkfit_io::atomic::write_atomic(p, |w| dynamics::dynamics_csv(fit, d, w))
+        }
+        _ => Ok(()),
+    };
     // The largest files first, so that the pool's threads finish together.
-    let (((r_vmarkers, r_poses), r_residuals), ((r_angles, r_centres), r_summary)) = rayon::join(
-        || rayon::join(|| rayon::join(write_vmarkers, write_poses), write_residuals),
-        || rayon::join(|| rayon::join(write_angles, write_centres), write_summary),
-    );
+    let ((((r_vmarkers, r_dynamics), r_residuals), r_poses), ((r_angles, r_centres), r_summary)) =
+        rayon::join(
+            || {
+                rayon::join(
+                    || {
+                        rayon::join(
+                            || rayon::join(write_vmarkers, write_dynamics),
+                            write_residuals,
+                        )
+                    },
+                    write_poses,
+                )
+            },
+            || rayon::join(|| rayon::join(write_angles, write_centres), write_summary),
+        );
     r_summary?;
     r_poses?;
     r_angles?;
     r_centres?;
     r_vmarkers?;
+    r_dynamics?;
     r_residuals?;
     let mut written = vec![summary, poses, angles, centres];
     written.extend(vmarkers);
+    written.extend(dynamics_csv);
     written.extend(residuals.map(|(p, _)| p));
     Ok(written)
 }

@@ -58,6 +58,12 @@ pub struct ReportData {
     pub unestimated: Vec<UnestimatedFrame>,
     /// The paper's v-marker error figures, shown beside ours.
     pub paper_reference: Vec<PaperReference>,
+    /// With inverse dynamics: the force platforms for the replay.
+    #[serde(default)]
+    pub plates: Vec<super::dynamics::PlateSeries>,
+    /// With inverse dynamics: ground reactions, joint moments and powers over time.
+    #[serde(default)]
+    pub dynamics: Vec<super::dynamics::SeriesPlot>,
 }
 
 /// Two solvers' results on the same trial (`linkfit fit --compare-solvers`): the fit's own first.
@@ -331,6 +337,15 @@ impl ReportData {
                     for v in &mut a.values_deg {
                         *v = take_every(v, k);
                     }
+                }
+            }
+            for p in &mut self.plates {
+                p.cop = take_every(&p.cop, k);
+                p.force = take_every(&p.force, k);
+            }
+            for s in &mut self.dynamics {
+                for l in &mut s.lines {
+                    l.1 = take_every(&l.1, k);
                 }
             }
             self.display_step = self.display_step.max(1) * k;

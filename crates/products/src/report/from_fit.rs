@@ -54,6 +54,9 @@ impl ReportData {
         if let Some(c) = &f.compared {
             d.comparison = Some(comparison(f, c));
         }
+        if let Some(dy) = &f.dynamics {
+            super::dynamics::add_dynamics(&mut d, dy);
+        }
         d
     }
 

@@ -92,6 +92,7 @@ mod tests {
                     landmarks: vec![],
                     anatomical: None,
                     weights: vec![1.0; 4],
+                    inertia: None,
                 },
                 Segment {
                     name: "thigh".into(),
@@ -101,6 +102,7 @@ mod tests {
                     landmarks: vec![],
                     anatomical: None,
                     weights: vec![1.0; 3],
+                    inertia: None,
                 },
                 Segment {
                     name: "shank".into(),
@@ -110,6 +112,7 @@ mod tests {
                     landmarks: vec![],
                     anatomical: None,
                     weights: vec![1.0; 4],
+                    inertia: None,
                 },
                 Segment {
                     name: "foot".into(),
@@ -119,6 +122,7 @@ mod tests {
                     landmarks: vec![],
                     anatomical: None,
                     weights: vec![1.0; 3],
+                    inertia: None,
                 },
             ],
             joints: vec![
@@ -165,6 +169,7 @@ mod tests {
         assert!(m.segments.iter().all(|s| s.anatomical.is_some()));
         for s in &mut m.segments {
             s.anatomical = None;
+            s.inertia = None;
         }
         for j in &mut m.joints {
             j.kind = None;
