@@ -92,7 +92,10 @@ fn synthetic(n_frames: usize) -> Trial {
             }
         }
     }
-    Trial::from_markers(Markers::from_raw_metres(labels, n_frames, xyz), 200.0)
+    Trial::from_markers(
+        Markers::from_raw_metres(labels, n_frames, xyz).unwrap(),
+        200.0,
+    )
 }
 
 /// The same trial as an Intel integer-storage file (scale 0.1 mm).

@@ -99,10 +99,10 @@ fn main() {
         let w2 = Instant::now();
         linkfit::output::angles_csv(&f, &mut std::io::sink()).expect("angles");
         let w3 = Instant::now();
-        let jc = linkfit::output::joint_centre_trial(&f);
+        let jc = linkfit::output::joint_centre_trial(&f).expect("joint centres");
         linkfit::io::write_trial(out.join("jc.trc"), &jc).expect("trc");
         let w4 = Instant::now();
-        let vm = linkfit::output::vmarker_trial(&f);
+        let vm = linkfit::output::vmarker_trial(&f).expect("v-markers");
         linkfit::io::write_trial(out.join("vm.trc"), &vm).expect("trc");
         let w5 = Instant::now();
         println!(

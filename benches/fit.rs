@@ -73,7 +73,10 @@ trait FromRaw {
 }
 impl FromRaw for Trial {
     fn from_raw_metres_trial(labels: Vec<String>, frames: usize, xyz: Vec<[f64; 3]>) -> Trial {
-        Trial::from_markers(Markers::from_raw_metres(labels, frames, xyz), 200.0)
+        Trial::from_markers(
+            Markers::from_raw_metres(labels, frames, xyz).unwrap(),
+            200.0,
+        )
     }
 }
 

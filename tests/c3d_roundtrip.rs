@@ -175,7 +175,7 @@ fn synthetic() -> Trial {
             })
         })
     });
-    let markers = Markers::from_samples(labels, n_frames, samples);
+    let markers = Markers::from_samples(labels, n_frames, samples).unwrap();
     let mut t = Trial::from_markers(markers, 120.0);
     t.first_frame = 70_000; // beyond the header's 16 bits
     t.analog = Some(Analog {
@@ -233,7 +233,7 @@ fn synthetic_trial_with_labels2_round_trips() {
     let extra: Vec<Option<Vector3<f64>>> = (0..more.n_frames())
         .map(|f| Some(Vector3::new(f as f64, 0.0, 1.0)))
         .collect();
-    more.markers.push_marker("HJC".into(), &extra);
+    more.markers.push_marker("HJC".into(), &extra).unwrap();
     let again = round_trip(&more, "pushed.c3d");
     assert_same(&more, &again, "pushed marker");
     assert_eq!(again.markers.index_of("HJC"), Some(300));
@@ -276,7 +276,7 @@ fn large_trial_decoded_in_parallel_round_trips() {
             Vector3::new(t + m as f64 * 0.01, (t * 3.0).sin() + 1.0, m as f64 * 0.02)
         })
     });
-    let markers = linkfit::Markers::from_samples(labels, n_frames, samples);
+    let markers = linkfit::Markers::from_samples(labels, n_frames, samples).unwrap();
     let trial = linkfit::Trial::from_markers(markers, 300.0);
     let dir = std::env::temp_dir().join(format!("linkfit-c3d-large-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();

@@ -29,7 +29,7 @@ fn scipy_signal(n: usize, fs: f64) -> Vec<f64> {
 /// One marker with the given samples.
 fn one_marker(samples: Vec<Option<Vector3<f64>>>) -> Markers {
     let n = samples.len();
-    Markers::from_samples(vec!["M".into()], n, samples)
+    Markers::from_samples(vec!["M".into()], n, samples).unwrap()
 }
 
 fn xs(markers: &Markers, marker: usize) -> Vec<Option<f64>> {
@@ -517,7 +517,7 @@ fn conditioning_reports_every_gap_and_never_makes_a_nan() {
     let mut rng = Lcg(7);
     let n_frames = 1500;
     let labels: Vec<String> = (0..8).map(|i| format!("M{i}")).collect();
-    let mut markers = Markers::new(labels, n_frames);
+    let mut markers = Markers::new(labels, n_frames).unwrap();
     for m in 0..8 {
         let mut missing_until = 0;
         for f in 0..n_frames {
@@ -644,7 +644,10 @@ fn filtering_60_markers_by_100k_frames_is_fast() {
             });
         }
     }
-    let trial = Trial::from_markers(Markers::from_raw_metres(labels, n_frames, xyz), 100.0);
+    let trial = Trial::from_markers(
+        Markers::from_raw_metres(labels, n_frames, xyz).unwrap(),
+        100.0,
+    );
     let opts = ConditionOptions {
         fill_gaps_max_frames: Some(10),
         lowpass_hz: Some(6.0),

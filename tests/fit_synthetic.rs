@@ -138,7 +138,7 @@ fn simulate(s: Setup) -> (Trial, Truth) {
             samples.push(Some(p));
         }
     }
-    let markers = Markers::from_samples(labels, s.frames, samples);
+    let markers = Markers::from_samples(labels, s.frames, samples).unwrap();
     let mut trial = Trial::from_markers(markers, 200.0);
     trial.source = "synthetic".into();
     (trial, truth)
@@ -487,7 +487,7 @@ fn absent_model_markers_are_an_error_naming_them() {
         keep.iter().map(move |&i| trial.markers.get(t, i))
     });
     let mut cut = Trial::from_markers(
-        Markers::from_samples(labels, trial.n_frames(), samples.collect::<Vec<_>>()),
+        Markers::from_samples(labels, trial.n_frames(), samples.collect::<Vec<_>>()).unwrap(),
         200.0,
     );
     cut.source = "cut.c3d".into();
@@ -529,7 +529,7 @@ fn a_segment_missing_in_every_frame_is_an_error_naming_it() {
     .unwrap_err();
     assert!(e.to_string().contains("foot"), "{e}");
     // An empty trial is an error too.
-    let empty = Trial::from_markers(Markers::new(vec!["r-ASIS".into()], 0), 100.0);
+    let empty = Trial::from_markers(Markers::new(vec!["r-ASIS".into()], 0).unwrap(), 100.0);
     assert!(matches!(
         fit(&empty, &builtin::paper_right_leg(), &FitOptions::default()),
         Err(FitError::EmptyTrial { .. })

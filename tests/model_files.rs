@@ -362,7 +362,8 @@ fn label_map_errors_and_unknown_targets() {
     // apply: renames, reports what the model lacks and what the map sends nowhere.
     let paper = model::load("paper-right-leg").unwrap();
     let labels_in = ["RASI", "RGT", "XYZ", "R_FLE"];
-    let markers = linkfit::Markers::new(labels_in.iter().map(|s| s.to_string()).collect(), 2);
+    let markers =
+        linkfit::Markers::new(labels_in.iter().map(|s| s.to_string()).collect(), 2).unwrap();
     let mut trial = linkfit::Trial::from_markers(markers, 100.0);
     let map = LabelMap::from_toml_str(
         "[labels]\n\"RASI\" = \"r-ASIS\"\n\"RGT\" = \"GT\"\n\"XYZ\" = \"NOPE\"\n",
@@ -375,7 +376,7 @@ fn label_map_errors_and_unknown_targets() {
     assert_eq!(r.found, ["r-ASIS", "GT", "LE"]);
     assert_eq!(r.missing.len(), 11);
     // Two labels onto one marker: an error naming both.
-    let markers = linkfit::Markers::new(vec!["RGT".into(), "R_FTC".into()], 1);
+    let markers = linkfit::Markers::new(vec!["RGT".into(), "R_FTC".into()], 1).unwrap();
     let mut trial = linkfit::Trial::from_markers(markers, 100.0);
     let e = labels::apply(&mut trial, &paper, Some(&map))
         .unwrap_err()
@@ -413,7 +414,7 @@ fn triad_check_flags_the_paper_pelvis_and_passes_the_others() {
     let cluster = model::load("paper-right-leg-cluster").unwrap();
     assert!(linkfit::estimate::triad_conditions(&cluster, &sim.trial).is_empty());
     // A trial without the pelvis markers: the triad cannot be made, and says why.
-    let markers = linkfit::Markers::new(vec!["GT".into()], 3);
+    let markers = linkfit::Markers::new(vec!["GT".into()], 3).unwrap();
     let empty = linkfit::Trial::from_markers(markers, 100.0);
     let c = linkfit::estimate::triad_conditions(&paper, &empty);
     assert!(c[0]

@@ -54,7 +54,8 @@ fn without(trial: &Trial, drop: &[&str]) -> Trial {
         .collect();
     let n = trial.n_frames();
     let samples = (0..n).flat_map(|t| keep.iter().map(move |&i| (t, i)).collect::<Vec<_>>());
-    let m = Markers::from_samples(labels, n, samples.map(|(t, i)| trial.markers.get(t, i)));
+    let m =
+        Markers::from_samples(labels, n, samples.map(|(t, i)| trial.markers.get(t, i))).unwrap();
     let mut out = Trial::from_markers(m, trial.point_rate_hz);
     out.source = format!("{} without {}", trial.source, drop.join(", "));
     out

@@ -395,7 +395,7 @@ fn speed_60_markers_100k_frames() {
     use nalgebra::Vector3;
     let (n_m, n_f) = (60, 100_000);
     let labels = (0..n_m).map(|k| format!("M{k}")).collect();
-    let mut m = Markers::new(labels, n_f);
+    let mut m = Markers::new(labels, n_f).unwrap();
     let mut x: u64 = 1;
     for f in 0..n_f {
         for k in 0..n_m {

@@ -80,6 +80,21 @@ pub struct Markers {
 
 const MISSING: [f64; 3] = [f64::NAN; 3];
 
+/// [`MarkersError::SizeMismatch`] unless `got` is `markers × frames`.
+fn check_size(markers: usize, frames: usize, got: usize) -> Result<(), MarkersError> {
+    let expected = sample_count(markers, frames)?;
+    if got == expected {
+        Ok(())
+    } else {
+        Err(MarkersError::SizeMismatch {
+            markers,
+            frames,
+            expected,
+            got,
+        })
+    }
+}
+
 impl PartialEq for Markers {
     fn eq(&self, other: &Markers) -> bool {
         self.labels == other.labels
@@ -92,82 +107,128 @@ impl PartialEq for Markers {
     }
 }
 
+/// Why trajectories could not be built: the sizes given disagree or cannot be held.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum MarkersError {
+    /// `markers × frames` samples overflow the address space or cannot be allocated.
+    #[error("{markers} markers × {frames} frames is too large to hold in memory")]
+    TooLarge {
+        /// Number of markers.
+        markers: usize,
+        /// Number of frames.
+        frames: usize,
+    },
+    /// The number of samples given is not `markers × frames`.
+    #[error("{got} samples given for {markers} markers × {frames} frames (expected {expected})")]
+    SizeMismatch {
+        /// Number of markers.
+        markers: usize,
+        /// Number of frames.
+        frames: usize,
+        /// `markers × frames`.
+        expected: usize,
+        /// Samples given.
+        got: usize,
+    },
+}
+
+/// `markers × frames`, or [`MarkersError::TooLarge`] when it overflows.
+fn sample_count(markers: usize, frames: usize) -> Result<usize, MarkersError> {
+    markers
+        .checked_mul(frames)
+        .filter(|&n| n <= isize::MAX as usize / std::mem::size_of::<[f64; 3]>())
+        .ok_or(MarkersError::TooLarge { markers, frames })
+}
+
 impl Markers {
     /// Trajectories for `labels` over `n_frames` frames, every sample missing.
-    pub fn new(labels: Vec<String>, n_frames: usize) -> Markers {
-        let n = labels.len() * n_frames;
-        Markers {
+    /// [`MarkersError::TooLarge`] when the samples cannot be allocated.
+    pub fn new(labels: Vec<String>, n_frames: usize) -> Result<Markers, MarkersError> {
+        let n = sample_count(labels.len(), n_frames)?;
+        let mut xyz = Vec::new();
+        xyz.try_reserve_exact(n)
+            .map_err(|_| MarkersError::TooLarge {
+                markers: labels.len(),
+                frames: n_frames,
+            })?;
+        xyz.resize(n, MISSING);
+        Ok(Markers {
             labels,
             n_frames,
-            xyz: vec![MISSING; n],
-        }
+            xyz,
+        })
     }
 
-    /// Builds trajectories from a frame-major array of samples (`None` = missing).
-    /// `samples.len()` must be `labels.len() * n_frames`; non-finite samples become missing.
+    /// Builds trajectories from a frame-major array of samples (`None` = missing); non-finite
+    /// samples become missing. [`MarkersError::SizeMismatch`] unless exactly
+    /// `labels.len() * n_frames` samples are given.
     pub fn from_samples(
         labels: Vec<String>,
         n_frames: usize,
         samples: impl IntoIterator<Item = Option<Vector3<f64>>>,
-    ) -> Markers {
-        let mut m = Markers::new(labels, n_frames);
-        for (slot, s) in m.xyz.iter_mut().zip(samples) {
-            if let Some(p) = s {
+    ) -> Result<Markers, MarkersError> {
+        let mut m = Markers::new(labels, n_frames)?;
+        let mut got = 0usize;
+        for s in samples {
+            if let (Some(slot), Some(p)) = (m.xyz.get_mut(got), s) {
                 if p.iter().all(|v| v.is_finite()) {
                     *slot = [p.x, p.y, p.z];
                 }
             }
+            got += 1;
         }
-        m
+        if got != m.xyz.len() {
+            return Err(MarkersError::SizeMismatch {
+                markers: m.labels.len(),
+                frames: n_frames,
+                expected: m.xyz.len(),
+                got,
+            });
+        }
+        Ok(m)
     }
 
     /// Builds trajectories from a frame-major array in which NaN (or any non-finite value)
     /// marks a missing sample. This is the readers' fast path: no per-sample `Option`.
-    /// `xyz.len()` must be `labels.len() * n_frames`.
+    /// [`MarkersError::SizeMismatch`] unless `xyz.len()` is `labels.len() * n_frames`.
     pub fn from_raw_metres(
         labels: Vec<String>,
         n_frames: usize,
         mut xyz: Vec<[f64; 3]>,
-    ) -> Markers {
-        assert_eq!(
-            xyz.len(),
-            labels.len() * n_frames,
-            "marker array size mismatch"
-        );
+    ) -> Result<Markers, MarkersError> {
+        check_size(labels.len(), n_frames, xyz.len())?;
         for p in xyz.iter_mut() {
             if !(p[0].is_finite() && p[1].is_finite() && p[2].is_finite()) {
                 *p = MISSING;
             }
         }
-        Markers {
+        Ok(Markers {
             labels,
             n_frames,
             xyz,
-        }
+        })
     }
 
     /// As [`Markers::from_raw_metres`] for an array whose every sample is either finite or the
     /// all-NaN missing sentinel (as integer-storage decoders produce), so no pass over it is
-    /// needed (the C3D reader's integer-storage path). The invariant is the caller's to keep.
+    /// needed (the C3D reader's integer-storage path). The invariant is the caller's to keep:
+    /// a sample with some NaN components would read as missing, one with an infinite component
+    /// as present.
     #[doc(hidden)]
     pub fn from_raw_metres_finite(
         labels: Vec<String>,
         n_frames: usize,
         xyz: Vec<[f64; 3]>,
-    ) -> Markers {
-        assert_eq!(
-            xyz.len(),
-            labels.len() * n_frames,
-            "marker array size mismatch"
-        );
+    ) -> Result<Markers, MarkersError> {
+        check_size(labels.len(), n_frames, xyz.len())?;
         debug_assert!(xyz
             .iter()
             .all(|p| p.iter().all(|v| v.is_finite()) || p.iter().all(|v| v.is_nan())));
-        Markers {
+        Ok(Markers {
             labels,
             n_frames,
             xyz,
-        }
+        })
     }
 
     /// Number of frames.
@@ -236,10 +297,28 @@ impl Markers {
     }
 
     /// Adds a marker with the given trajectory (`n_frames` samples; `None` = missing).
-    pub fn push_marker(&mut self, label: String, samples: &[Option<Vector3<f64>>]) {
-        assert_eq!(samples.len(), self.n_frames, "trajectory length mismatch");
+    /// [`MarkersError::SizeMismatch`] (and nothing added) for another number of samples.
+    pub fn push_marker(
+        &mut self,
+        label: String,
+        samples: &[Option<Vector3<f64>>],
+    ) -> Result<(), MarkersError> {
         let old_n = self.labels.len();
-        let mut xyz = Vec::with_capacity((old_n + 1) * self.n_frames);
+        if samples.len() != self.n_frames {
+            return Err(MarkersError::SizeMismatch {
+                markers: old_n + 1,
+                frames: self.n_frames,
+                expected: self.n_frames,
+                got: samples.len(),
+            });
+        }
+        let n = sample_count(old_n + 1, self.n_frames)?;
+        let mut xyz = Vec::new();
+        xyz.try_reserve_exact(n)
+            .map_err(|_| MarkersError::TooLarge {
+                markers: old_n + 1,
+                frames: self.n_frames,
+            })?;
         for (f, s) in samples.iter().enumerate() {
             xyz.extend_from_slice(&self.xyz[f * old_n..(f + 1) * old_n]);
             xyz.push(match s {
@@ -249,6 +328,7 @@ impl Markers {
         }
         self.xyz = xyz;
         self.labels.push(label);
+        Ok(())
     }
 
     /// Keeps only frames `start..end` (clamped to the trial).
@@ -400,7 +480,7 @@ mod tests {
 
     #[test]
     fn missing_is_none_never_nan_or_zero() {
-        let mut m = Markers::new(vec!["A".into(), "B".into()], 3);
+        let mut m = Markers::new(vec!["A".into(), "B".into()], 3).unwrap();
         assert_eq!(m.get(0, 0), None);
         m.set(1, 1, Some(Vector3::new(0.0, 0.0, 0.0)));
         assert_eq!(m.get(1, 1), Some(Vector3::zeros()));
@@ -413,7 +493,7 @@ mod tests {
 
     #[test]
     fn equality_treats_missing_as_equal() {
-        let mut a = Markers::new(vec!["A".into()], 2);
+        let mut a = Markers::new(vec!["A".into()], 2).unwrap();
         a.set(0, 0, Some(Vector3::new(1.0, 2.0, 3.0)));
         let mut b = a.clone();
         assert_eq!(a, b);
@@ -425,13 +505,59 @@ mod tests {
 
     #[test]
     fn push_marker_keeps_existing_samples() {
-        let mut m = Markers::new(vec!["A".into()], 2);
+        let mut m = Markers::new(vec!["A".into()], 2).unwrap();
         m.set(0, 0, Some(Vector3::new(1.0, 2.0, 3.0)));
-        m.push_marker("B".into(), &[None, Some(Vector3::new(4.0, 5.0, 6.0))]);
+        m.push_marker("B".into(), &[None, Some(Vector3::new(4.0, 5.0, 6.0))])
+            .unwrap();
+        assert_eq!(
+            m.push_marker("C".into(), &[None]),
+            Err(MarkersError::SizeMismatch {
+                markers: 3,
+                frames: 2,
+                expected: 2,
+                got: 1
+            })
+        );
+        assert_eq!(m.n_markers(), 2);
         assert_eq!(m.get(0, 0), Some(Vector3::new(1.0, 2.0, 3.0)));
         assert_eq!(m.get(1, 1), Some(Vector3::new(4.0, 5.0, 6.0)));
         assert_eq!(m.get(0, 1), None);
         assert_eq!(m.index_of("B"), Some(1));
+    }
+
+    #[test]
+    fn constructors_refuse_sizes_they_cannot_hold() {
+        let labels = || vec!["A".to_string(), "B".to_string()];
+        assert_eq!(
+            Markers::from_raw_metres(labels(), 2, vec![[0.0; 3]; 3]),
+            Err(MarkersError::SizeMismatch {
+                markers: 2,
+                frames: 2,
+                expected: 4,
+                got: 3
+            })
+        );
+        assert!(Markers::from_raw_metres_finite(labels(), 1, vec![[0.0; 3]; 5]).is_err());
+        let few = Markers::from_samples(labels(), 2, vec![None; 3]);
+        assert!(matches!(
+            few,
+            Err(MarkersError::SizeMismatch { got: 3, .. })
+        ));
+        let many = Markers::from_samples(labels(), 1, vec![None; 3]);
+        assert!(matches!(
+            many,
+            Err(MarkersError::SizeMismatch { got: 3, .. })
+        ));
+        assert_eq!(
+            Markers::new(labels(), usize::MAX / 2).unwrap_err(),
+            MarkersError::TooLarge {
+                markers: 2,
+                frames: usize::MAX / 2
+            }
+        );
+        assert!(Markers::new(labels(), 1 << 50).is_err());
+        let ok = Markers::from_raw_metres(labels(), 1, vec![[1.0, f64::INFINITY, 0.0], [0.0; 3]]);
+        assert_eq!(ok.unwrap().get(0, 0), None);
     }
 
     #[test]

@@ -94,7 +94,7 @@ mod tests {
 
     #[test]
     fn rows_in_metres_with_empty_cells_and_quoted_labels() {
-        let mut m = Markers::new(vec!["A".into(), "B,\"2\"".into()], 3);
+        let mut m = Markers::new(vec!["A".into(), "B,\"2\"".into()], 3).unwrap();
         m.set(0, 0, Some(Vector3::new(0.1, -0.25, 1.0)));
         m.set(1, 1, Some(Vector3::new(1e-4, 0.0, -2.5)));
         let mut t = Trial::from_markers(m, 200.0);
@@ -113,7 +113,7 @@ mod tests {
 
     #[test]
     fn refuses_a_bad_rate() {
-        let t = Trial::from_markers(Markers::new(vec!["A".into()], 1), 0.0);
+        let t = Trial::from_markers(Markers::new(vec!["A".into()], 1).unwrap(), 0.0);
         let p = std::env::temp_dir().join(format!("linkfit-csv-{}.csv", std::process::id()));
         let e = write(&p, &t).unwrap_err();
         assert!(e.to_string().contains("point rate"), "{e}");

@@ -882,7 +882,8 @@ impl<'a> Parser<'a> {
                 p[2] /= f;
             }
         }
-        let markers = Markers::from_raw_metres(labels, n_rows, data);
+        let markers = Markers::from_raw_metres(labels, n_rows, data)
+            .map_err(|e| Error::malformed(self.path, format!("marker data: {e}")))?;
         let trial = Trial {
             source: self.path.display().to_string(),
             format: Format::Trc,
@@ -1249,7 +1250,7 @@ mod tests {
     #[test]
     fn write_then_read_round_trips() {
         let labels = vec!["A".to_string(), "B, with comma".to_string()];
-        let mut m = Markers::new(labels, 4);
+        let mut m = Markers::new(labels, 4).unwrap();
         m.set(0, 0, Some(Vector3::new(0.246329, -0.029647, 1.5)));
         m.set(1, 1, Some(Vector3::new(-1e-7, 12.345678901234, 0.0)));
         m.set(3, 0, Some(Vector3::new(1.0 / 3.0, 2.0 / 3.0, -1.0)));
@@ -1299,9 +1300,9 @@ mod tests {
 
     #[test]
     fn refuses_to_write_empty_trials() {
-        let t = Trial::from_markers(Markers::new(vec!["A".into()], 0), 100.0);
+        let t = Trial::from_markers(Markers::new(vec!["A".into()], 0).unwrap(), 100.0);
         assert!(write_to(&mut Vec::new(), &t, "x").is_err());
-        let t = Trial::from_markers(Markers::new(vec!["A".into()], 1), f64::NAN);
+        let t = Trial::from_markers(Markers::new(vec!["A".into()], 1).unwrap(), f64::NAN);
         assert!(write_to(&mut Vec::new(), &t, "x").is_err());
     }
 }

@@ -14,7 +14,7 @@
 //! use linkfit_data::{Markers, Trial};
 //! use linkfit_products::inspect;
 //! use nalgebra::Vector3;
-//! let mut m = Markers::new(vec!["A".into()], 5);
+//! let mut m = Markers::new(vec!["A".into()], 5).unwrap();
 //! for f in [1, 4] {
 //!     m.set(f, 0, Some(Vector3::new(0.0, 0.0, 1.0)));
 //! }
@@ -382,7 +382,7 @@ mod tests {
     fn trial() -> Trial {
         // Marker A: present on frames 2, 3, 6, 9 of 0..12 -> gaps 4..6 and 7..9,
         // leading 0..2 and trailing 10..12 are not gaps. B: never present. C: complete.
-        let mut m = Markers::new(vec!["A".into(), "B".into(), "C".into()], 12);
+        let mut m = Markers::new(vec!["A".into(), "B".into(), "C".into()], 12).unwrap();
         for f in [2, 3, 6, 9] {
             m.set(f, 0, Some(Vector3::new(1.0, 2.0, 3.0)));
         }

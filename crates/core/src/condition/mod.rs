@@ -21,7 +21,7 @@
 //!     // a marker moving at 1 Hz, occluded over frames 50..54
 //!     (!(50..54).contains(&f)).then(|| Vector3::new((6.28 * t).sin(), 0.0, 1.0))
 //! });
-//! let mut trial = Trial::from_markers(Markers::from_samples(vec!["M".into()], n, samples), 100.0);
+//! let mut trial = Trial::from_markers(Markers::from_samples(vec!["M".into()], n, samples).unwrap(), 100.0);
 //! let opts = ConditionOptions {
 //!     fill_gaps_max_frames: Some(10),
 //!     lowpass_hz: Some(6.0),

@@ -87,6 +87,16 @@ pub enum CalibrationError {
     /// A cluster of the trial does not match the static trial's.
     #[error("{0}")]
     ClusterMismatch(Box<ClusterMismatch>),
+    /// The trial cannot hold the reconstructed landmark's trajectory.
+    #[error("{source_name}: cannot add landmark {name}: {error}")]
+    LandmarkNotAdded {
+        /// The trial.
+        source_name: String,
+        /// The landmark.
+        name: String,
+        /// Why.
+        error: linkfit_data::trial::MarkersError,
+    },
 }
 
 /// A trial's cluster whose inter-marker distances differ from the static trial's.
@@ -362,7 +372,14 @@ impl StaticCalibration {
                             trial.markers.set(t, i, *s);
                         }
                     }
-                    None => trial.markers.push_marker(name.clone(), &samples),
+                    None => trial
+                        .markers
+                        .push_marker(name.clone(), &samples)
+                        .map_err(|error| CalibrationError::LandmarkNotAdded {
+                            source_name: src.clone(),
+                            name: name.clone(),
+                            error,
+                        })?,
                 }
                 report.landmarks.push(ReconstructedLandmark {
                     name: name.clone(),

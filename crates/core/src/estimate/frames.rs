@@ -13,6 +13,7 @@
 use nalgebra::{Matrix3, Vector3};
 
 use super::regression::hip_centre_from_points;
+use super::rotation::{nearest_rotation, RotationError};
 use linkfit_data::model::{FrameMethod, Model, Point, RegressionMethod, Side};
 use linkfit_data::trial::Trial;
 
@@ -64,6 +65,12 @@ pub enum MissingReason {
     /// The parent link has no pose in this frame, so the chain cannot be connected (link poses
     /// only, see [`crate::estimate::chain`]).
     ParentLinkMissing,
+    /// The cluster's markers are a mirror image of its reference shape (two labels swapped?)
+    /// and the shape is symmetric about an axis, so no rotation fits better than another
+    /// ([`super::rotation::RotationError::Ambiguous`]).
+    MirroredCluster,
+    /// The markers' coordinates are too large to compute with (their products overflow).
+    OutOfRange,
 }
 
 impl MissingReason {
@@ -82,6 +89,10 @@ impl MissingReason {
                 format!("fewer than 3 cluster markers present ({n})")
             }
             MissingReason::ParentLinkMissing => "parent link missing".into(),
+            MissingReason::MirroredCluster => {
+                "cluster markers mirror the reference shape (two labels swapped?)".into()
+            }
+            MissingReason::OutOfRange => "marker coordinates too large to compute with".into(),
         }
     }
 }
@@ -415,39 +426,17 @@ pub fn kabsch(
     for &i in use_idx {
         h += (p[i] - cp) * (q[i] - cq).transpose();
     }
-    rotation_from_covariance(&h)
-        .map(|a| Pose {
+    match nearest_rotation(&h) {
+        Ok(a) => Ok(Pose {
             origin: cp - a * cq,
             rotation: a,
-        })
-        .ok_or(MissingReason::Collinear)
-}
-
-/// The rotation `A` maximising `trace(A^T H)` for `H = sum (p - cp)(q - cq)^T`, corrected to
-/// det +1; `None` when `H` has rank below two (collinear points).
-#[inline]
-fn rotation_from_covariance(h: &Matrix3<f64>) -> Option<Matrix3<f64>> {
-    let svd = h.svd(true, true);
-    let (u, vt) = (svd.u?, svd.v_t?);
-    let s = svd.singular_values;
-    let (mut imax, mut imin) = (0, 0);
-    for i in 1..3 {
-        if s[i] > s[imax] {
-            imax = i;
-        }
-        if s[i] < s[imin] {
-            imin = i;
+        }),
+        Err(RotationError::RankDeficient) => Err(MissingReason::Collinear),
+        Err(RotationError::Ambiguous) => Err(MissingReason::MirroredCluster),
+        Err(RotationError::NonFinite | RotationError::NoConvergence) => {
+            Err(MissingReason::OutOfRange)
         }
     }
-    let mid = 3 - imax - imin;
-    if s[imax].is_nan() || s[imax] <= 0.0 || s[mid] <= DEGENERATE_REL * s[imax] || imax == imin {
-        return None;
-    }
-    let mut d = Matrix3::identity();
-    if (u * vt).determinant() < 0.0 {
-        d[(imin, imin)] = -1.0;
-    }
-    Some(u * d * vt)
 }
 
 /// The tentative frames of a cluster segment against `reference`, fitting the markers present

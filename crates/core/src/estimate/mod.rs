@@ -11,6 +11,8 @@
 //! - [`regression`]: Bell and Harrington hip-centre regressions;
 //! - [`vmarkers`]: validation by virtual markers (Eq. 8);
 //! - [`triad_check`]: how well-conditioned each triad is on a trial's markers;
+//! - [`rotation`]: the nearest rotation (every least-squares rotation: cluster fits, constant
+//!   rotations between posture series);
 //! - [`euler`]: Euler angles of postures (x-y-z, z-x-y);
 //! - [`fit`](mod@fit): the pipeline, [`fit()`].
 //!
@@ -26,6 +28,7 @@ pub mod fit;
 pub mod frames;
 pub mod joints;
 pub mod regression;
+pub mod rotation;
 pub mod triad_check;
 pub mod vmarkers;
 

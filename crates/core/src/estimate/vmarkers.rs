@@ -182,7 +182,7 @@ mod tests {
             ))
         });
         let trial = Trial::from_markers(
-            Markers::from_samples(vec!["M".into()], frames, samples),
+            Markers::from_samples(vec!["M".into()], frames, samples).unwrap(),
             100.0,
         );
         let link = SegmentFrames {

@@ -574,7 +574,8 @@ pub fn simulate(opts: &SimOptions) -> Result<Simulation, SimError> {
         }
     }
     let labels: Vec<String> = MARKERS.iter().map(|s| s.to_string()).collect();
-    let markers = Markers::from_raw_metres(labels, n, xyz_out);
+    let markers = Markers::from_raw_metres(labels, n, xyz_out)
+        .map_err(|e| SimError::InvalidOption(format!("{n} frames: {e}")))?;
     let mut trial = Trial::from_markers(markers, opts.rate_hz);
     trial.source = format!("simulated paper-right-leg (seed {})", opts.seed);
 

@@ -401,9 +401,10 @@ pub fn local_frame_for(
 
 /// The constant rotation `R` that best carries the postures `from[t]` onto `to[t]` over the
 /// frames where both exist: `R` minimises `sum_t |from[t] R - to[t]|²` (Frobenius), i.e. the
-/// proper rotation nearest to `sum_t from[t]^T to[t]` (its polar factor, by SVD). This is how a
-/// constant tentative→local rotation is computed from an undisplaced trial. `None` when no frame
-/// has both, or the sum is rank-deficient.
+/// proper rotation nearest to `sum_t from[t]^T to[t]`
+/// ([`crate::estimate::rotation::nearest_rotation`]). This is how a constant tentative→local
+/// rotation is computed from an undisplaced trial. `None` when no frame has both, or the
+/// rotation is undefined (the sum has rank below two, or is an ambiguous reflection).
 pub fn constant_rotation(
     from: &[Option<Matrix3<f64>>],
     to: &[Option<Matrix3<f64>>],
@@ -416,22 +417,10 @@ pub fn constant_rotation(
             count += 1;
         }
     }
-    if count == 0 || !m.iter().all(|v| v.is_finite()) {
+    if count == 0 {
         return None;
     }
-    let svd = m.svd(true, true);
-    let (u, vt) = (svd.u?, svd.v_t?);
-    let s = svd.singular_values;
-    if s.min() <= 1e-9 * s.max() {
-        return None;
-    }
-    let mut d = Matrix3::identity();
-    if (u * vt).determinant() < 0.0 {
-        // Flip the direction of the smallest singular value (SVD order is not guaranteed).
-        let imin = (0..3).fold(0, |k, i| if s[i] < s[k] { i } else { k });
-        d[(imin, imin)] = -1.0;
-    }
-    Some(u * d * vt)
+    crate::estimate::rotation::nearest_rotation(&m).ok()
 }
 
 #[cfg(test)]

@@ -235,7 +235,8 @@ fn decode(
         Markers::from_raw_metres(labels, n_frames, xyz)
     } else {
         Markers::from_raw_metres_finite(labels, n_frames, xyz)
-    };
+    }
+    .map_err(|e| Error::malformed(name, format!("POINT data: {e}")))?;
 
     let analog = if n_analog > 0 {
         Some(decode_analog(data, &layout, n_frames, &params, point_rate))

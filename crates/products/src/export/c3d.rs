@@ -34,13 +34,17 @@ pub fn trial_with_fit(trial: &Trial, fit: &Fit) -> Result<Trial, String> {
     let mut out = trial.clone();
     for j in &fit.joints {
         let label = unique_label(&out, &j.name);
-        out.markers.push_marker(label, &j.centres);
+        out.markers
+            .push_marker(label, &j.centres)
+            .map_err(|e| e.to_string())?;
     }
     for v in &fit.vmarkers {
         let link = &fit.segments[v.segment].link;
         let samples: Vec<_> = (0..fit.n_frames).map(|t| v.position(link, t)).collect();
         let label = unique_label(&out, &vmarker_label(&v.label));
-        out.markers.push_marker(label, &samples);
+        out.markers
+            .push_marker(label, &samples)
+            .map_err(|e| e.to_string())?;
     }
     Ok(out)
 }

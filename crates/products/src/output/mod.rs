@@ -113,11 +113,16 @@ pub fn write_output(dir: &Path, fit: &Fit, extras: Extras<'_>) -> Result<Vec<Pat
     }
     written.push(p);
     let p = dir.join("joint_centres.trc");
-    linkfit_io::write_trial(&p, &joint_centre_trial(fit))?;
+    let unwritable = |p: &Path, e: linkfit_data::trial::MarkersError| {
+        Error::new(p, ErrorKind::Unwritable(e.to_string()))
+    };
+    let trial = joint_centre_trial(fit).map_err(|e| unwritable(&p, e))?;
+    linkfit_io::write_trial(&p, &trial)?;
     written.push(p);
     if !fit.vmarkers.is_empty() {
         let p = dir.join("vmarkers.trc");
-        linkfit_io::write_trial(&p, &vmarker_trial(fit))?;
+        let trial = vmarker_trial(fit).map_err(|e| unwritable(&p, e))?;
+        linkfit_io::write_trial(&p, &trial)?;
         written.push(p);
     }
     Ok(written)

@@ -6,7 +6,7 @@ use nalgebra::Vector3;
 
 use super::number::{push_fixed, push_u64};
 use linkfit_core::estimate::{EulerAngles, Fit, Sequence};
-use linkfit_data::trial::{LengthUnit, Markers, Trial};
+use linkfit_data::trial::{LengthUnit, Markers, MarkersError, Trial};
 
 /// Decimals of positions in metres (micrometres).
 const POS_DECIMALS: u32 = 6;
@@ -125,28 +125,37 @@ pub fn angles_csv(fit: &Fit, w: &mut impl Write) -> std::io::Result<()> {
     w.write_all(&buf)
 }
 
-fn trial_of(fit: &Fit, labels: Vec<String>, samples: Vec<Option<Vector3<f64>>>) -> Trial {
-    let markers = Markers::from_samples(labels, fit.n_frames, samples);
+fn trial_of(
+    fit: &Fit,
+    labels: Vec<String>,
+    samples: Vec<Option<Vector3<f64>>>,
+) -> Result<Trial, MarkersError> {
+    let markers = Markers::from_samples(labels, fit.n_frames, samples)?;
     let mut t = Trial::from_markers(markers, fit.point_rate_hz);
     t.first_frame = fit.first_frame;
     t.units = LengthUnit::Mm;
     t.source = format!("linkfit fit of {}", fit.source);
-    t
+    Ok(t)
 }
 
 /// The joint-centre trajectories as a trial (labels = joint names; positions m, global;
-/// written in mm).
-pub fn joint_centre_trial(fit: &Fit) -> Trial {
+/// written in mm). [`MarkersError`] when `fit`'s joint trajectories do not all have
+/// `fit.n_frames` samples.
+pub fn joint_centre_trial(fit: &Fit) -> Result<Trial, MarkersError> {
     let labels = fit.joints.iter().map(|j| j.name.clone()).collect();
     let samples = (0..fit.n_frames)
-        .flat_map(|t| fit.joints.iter().map(move |j| j.centres[t]))
+        .flat_map(|t| {
+            fit.joints
+                .iter()
+                .map(move |j| j.centres.get(t).copied().flatten())
+        })
         .collect();
     trial_of(fit, labels, samples)
 }
 
 /// The v-marker trajectories as a trial (labels = marker labels; positions m, global;
-/// written in mm).
-pub fn vmarker_trial(fit: &Fit) -> Trial {
+/// written in mm). [`MarkersError`] when a v-marker's link does not have `fit.n_frames` poses.
+pub fn vmarker_trial(fit: &Fit) -> Result<Trial, MarkersError> {
     let labels = fit.vmarkers.iter().map(|v| v.label.clone()).collect();
     let samples = (0..fit.n_frames)
         .flat_map(|t| {
