@@ -17,6 +17,9 @@
 //!
 //! Run with `cargo bench --bench batch`.
 
+#[path = "../tests/common/need.rs"]
+mod need;
+
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -37,9 +40,12 @@ const CANDIDATES: &[(&str, Option<&str>)] = &[
 ];
 
 fn main() {
-    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
+    let data = need::data_root();
     if !data.is_dir() {
-        println!("{} not found: skipping the batch benchmark", data.display());
+        println!(
+            "{} not found (set LINKFIT_DATA): skipping the batch benchmark",
+            data.display()
+        );
         return;
     }
     let all = batch::collect_inputs(&[data]).expect("corpus");

@@ -6,6 +6,9 @@
 //!
 //! Run with `cargo bench --bench c3d_read`.
 
+#[path = "../tests/common/need.rs"]
+mod need;
+
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -150,7 +153,7 @@ fn write_integer(path: &Path, t: &Trial) {
 }
 
 fn main() {
-    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
+    let data = need::data_root();
     if data.is_dir() {
         let mut files = Vec::new();
         c3d_files(&data, &mut files);
@@ -161,7 +164,10 @@ fn main() {
             bench(&name, p, 30);
         }
     } else {
-        println!("skipping the corpus files: ../shared/data is absent");
+        println!(
+            "skipping the corpus files: {} is absent (set LINKFIT_DATA)",
+            data.display()
+        );
     }
 
     let dir = std::env::temp_dir().join(format!("linkfit-c3d-bench-{}", std::process::id()));

@@ -6,6 +6,8 @@
 //! count and types, event labels and times. Files no peer can read must give an error naming
 //! the file. Skips, saying so, when the corpus is absent.
 
+mod common;
+
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -66,11 +68,10 @@ const ALLOWED: &[(&str, &[&str], &str)] = &[
     ),
 ];
 
+/// The corpus (with its peer reference), or `None` after saying that the test skips.
 fn data_dir() -> Option<PathBuf> {
-    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
-    d.join("reference/c3d-peer-reference.json")
-        .is_file()
-        .then_some(d)
+    common::need::data_file("reference/c3d-peer-reference.json")?;
+    Some(common::need::data_root())
 }
 
 fn reference(dir: &Path) -> BTreeMap<String, Value> {
@@ -366,7 +367,6 @@ fn compare_events(
 #[test]
 fn corpus_agrees_with_the_peer_reference() {
     let Some(dir) = data_dir() else {
-        eprintln!("skipping: ../shared/data (C3D corpus and peer reference) is absent");
         return;
     };
     let refs = reference(&dir);
@@ -447,7 +447,6 @@ fn corpus_agrees_with_the_peer_reference() {
 #[test]
 fn no_corpus_file_panics() {
     let Some(dir) = data_dir() else {
-        eprintln!("skipping: ../shared/data is absent");
         return;
     };
     let mut files = Vec::new();

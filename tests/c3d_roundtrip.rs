@@ -4,6 +4,8 @@
 //! memory without parameters. The corpus part skips, saying so, when `../shared/data` is
 //! absent.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 
 use linkfit::io::c3d;
@@ -117,11 +119,9 @@ fn round_trip_with(t: &Trial, p: Option<&c3d::Parameters>, name: &str) -> (Trial
 
 #[test]
 fn corpus_files_round_trip() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
-    if !dir.is_dir() {
-        eprintln!("skipping: ../shared/data is absent");
+    let Some(dir) = common::need::data_dir() else {
         return;
-    }
+    };
     for rel in [
         "ezc3d-testFiles/Qualisys.c3d", // Qualisys, float, 2 plates
         "BTKData/Input/C3DSamples/PiG/PiG_Motion-FlatFoot-Full.c3d", // Vicon, 1-D EVENT:TIMES

@@ -3,6 +3,8 @@
 //! on files the tests write. Expected values come from an independent parse of the files' text
 //! (TRC) or from the peer reference (`reference/c3d-peer-reference.json`, C3D).
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -21,13 +23,7 @@ fn linkfit(args: &[&str]) -> (i32, String, String) {
 }
 
 fn data_dir() -> Option<PathBuf> {
-    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
-    if d.is_dir() {
-        Some(d)
-    } else {
-        eprintln!("skipping: {} not found", d.display());
-        None
-    }
+    common::need::data_dir()
 }
 
 /// A fresh temporary folder for one test.

@@ -1,8 +1,11 @@
 //! Signal conditioning against independent answers: the analytic Butterworth gain, SciPy's
 //! `butter` / `sosfiltfilt` / `CubicSpline`, exact finite-difference formulas, and the
 //! invariants (gaps never crossed, ends never extrapolated, nothing filled beyond the maximum).
+
 // Reference values are pasted with all the digits SciPy printed.
 #![allow(clippy::excessive_precision)]
+
+mod common;
 
 use linkfit::condition::{
     acceleration, condition, fill_gaps, filled_samples, gap_report, gaps, lowpass_markers,
@@ -739,13 +742,11 @@ fn a_fill_uses_only_measured_samples_never_another_fill() {
 /// interior gap of at most the maximum, measured samples untouched by filling, no NaN.
 #[test]
 fn real_walks_with_gaps() {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/data/c3dio/tests/c3d_org_samples/sample_26");
-    let Ok(entries) = std::fs::read_dir(&dir) else {
-        println!("skipping: {} not found", dir.display());
+    let Some(dir) = common::need::data_file("c3dio/tests/c3d_org_samples/sample_26") else {
         return;
     };
-    let mut files: Vec<_> = entries
+    let mut files: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
         .flatten()
         .map(|e| e.path())
         .filter(|p| {
@@ -755,16 +756,12 @@ fn real_walks_with_gaps() {
         })
         .collect();
     files.sort();
+    // The folder holds Walking_Hybrid_1_1 … 1_5 and Walking_Hybrid_2: a loop over none of them
+    // would check nothing.
+    assert_eq!(files.len(), 6, "{files:?}");
     let max = 10;
     for path in files {
-        let trial = match linkfit::io::read_trial(&path) {
-            Ok(t) => t,
-            Err(e) if matches!(e.kind, linkfit::io::ErrorKind::Unsupported(_)) => {
-                println!("skipping: {e}");
-                return;
-            }
-            Err(e) => panic!("{e}"),
-        };
+        let trial = linkfit::io::read_trial(&path).unwrap_or_else(|e| panic!("{e}"));
         let before = gap_report(&trial.markers);
         let mut filled_trial = trial.clone();
         let fill_only = ConditionOptions {

@@ -24,17 +24,20 @@
 //! TRC variants are read from bytes (`linkfit::io::trc::parse`), so non-UTF-8 input reaches the
 //! reader itself.
 //!
-//! Corpus files come from `../shared/data` (skipped, with a line saying so, when absent);
+//! Corpus files come from `LINKFIT_DATA` (default `../shared/data`; that part skips, with a
+//! line saying so, when absent);
 //! synthetic files (written by linkfit's own writer) and the repository's model and map files
 //! are always used. Each target prints its executions per second.
 //!
 //! Regression inputs found by this fuzzer and by the cargo-fuzz targets in `fuzz/` are at the
 //! end of the file, each with the fix it checks.
 
+mod common;
+
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::{Mutex, Once};
 use std::time::{Duration, Instant};
 
@@ -321,10 +324,6 @@ fn trial_problems(t: &Trial) -> Option<String> {
         }
     }
     None
-}
-
-fn data_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data")
 }
 
 /// Number of variants per seed file, scaled by `LINKFIT_FUZZ_SCALE` (a float, default 1) for a
@@ -853,19 +852,11 @@ fn c3d_read_check(bytes: &[u8], name: &Path) -> Result<Option<String>, String> {
 
 fn c3d_seeds() -> Vec<(String, Vec<u8>)> {
     let mut seeds = vec![("synthetic-walk.c3d".to_string(), synthetic_c3d())];
-    let dir = data_dir();
-    if dir.is_dir() {
+    if let Some(dir) = common::need::data_dir_for_part("the corpus C3D seeds") {
         for rel in C3D_SEEDS {
-            match std::fs::read(dir.join(rel)) {
-                Ok(b) => seeds.push((rel.to_string(), b)),
-                Err(e) => println!("C3D seed {rel} not read ({e}); skipped"),
-            }
+            let b = std::fs::read(dir.join(rel)).unwrap_or_else(|e| panic!("C3D seed {rel}: {e}"));
+            seeds.push((rel.to_string(), b));
         }
-    } else {
-        println!(
-            "{} not found: skipping the corpus seeds (synthetic seed only)",
-            dir.display()
-        );
     }
     seeds
 }
@@ -1231,24 +1222,18 @@ fn trc_seeds() -> Vec<(String, Vec<u8>)> {
     let mut w = Vec::new();
     linkfit::io::trc::write_to(&mut w, &sim.trial, "synthetic.trc").expect("write TRC");
     let mut seeds = vec![("synthetic-walk.trc".to_string(), w)];
-    let dir = data_dir();
-    if !dir.is_dir() {
-        println!("{} not found: skipping the TRC corpus seeds", dir.display());
+    let Some(dir) = common::need::data_dir_for_part("the corpus TRC seeds") else {
         return seeds;
-    }
+    };
     for rel in TRC_SEEDS {
-        match std::fs::read(dir.join(rel)) {
-            Ok(b) => {
-                let cut = b
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, &c)| c == b'\n')
-                    .nth(40)
-                    .map_or(b.len(), |(i, _)| i + 1);
-                seeds.push((rel.to_string(), b[..cut].to_vec()));
-            }
-            Err(e) => println!("TRC seed {rel} not read ({e}); skipped"),
-        }
+        let b = std::fs::read(dir.join(rel)).unwrap_or_else(|e| panic!("TRC seed {rel}: {e}"));
+        let cut = b
+            .iter()
+            .enumerate()
+            .filter(|(_, &c)| c == b'\n')
+            .nth(40)
+            .map_or(b.len(), |(i, _)| i + 1);
+        seeds.push((rel.to_string(), b[..cut].to_vec()));
     }
     seeds
 }

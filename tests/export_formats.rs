@@ -6,7 +6,7 @@
 mod common;
 
 use std::collections::HashMap;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use common::table_frames;
 use linkfit::estimate::{fit, EulerAngles, Fit, FitOptions, Sequence};
@@ -396,14 +396,7 @@ fn c3d_reads_back_with_the_added_points() {
     let f = fitted(&trial);
     let fit = &f.fit;
     let dir = temp_dir("export-c3d");
-    let written = match write_exports(&dir, &f, None, &[ExportFormat::C3d]) {
-        Ok(w) => w,
-        Err(e) if matches!(e.kind, linkfit::io::ErrorKind::Unsupported(_)) => {
-            println!("SKIPPED: this build has no C3D writer yet ({e})");
-            return;
-        }
-        Err(e) => panic!("{e}"),
-    };
+    let written = write_exports(&dir, &f, None, &[ExportFormat::C3d]).unwrap();
     let back = linkfit::io::read_trial(&written[0]).unwrap();
     assert_eq!(back.n_frames(), trial.n_frames());
     assert_eq!(back.units, LengthUnit::Mm);
@@ -460,12 +453,9 @@ fn exports_refuse_a_fit_of_another_trial() {
 
 #[test]
 fn c3d_export_of_a_real_trial_keeps_analog_and_force_plates() {
-    let path =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/ezc3d-testFiles/Qualisys.c3d");
-    if !path.is_file() {
-        println!("SKIPPED: {} not found", path.display());
+    let Some(path) = common::need::data_file("ezc3d-testFiles/Qualisys.c3d") else {
         return;
-    }
+    };
     let f = linkfit::pipeline::run(&FitRequest::new(
         path.display().to_string(),
         "paper-right-leg",

@@ -1,16 +1,14 @@
 //! `linkfit fit` end to end on the real Qualisys walk: the output folder and its contents.
 
-use std::path::Path;
+mod common;
+
 use std::process::Command;
 
 #[test]
 fn fit_writes_the_output_folder() {
-    let data =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/ezc3d-testFiles/Qualisys.c3d");
-    if !data.exists() {
-        println!("skipping: {} absent", data.display());
+    let Some(data) = common::need::data_file("ezc3d-testFiles/Qualisys.c3d") else {
         return;
-    }
+    };
     let out = std::env::temp_dir().join(format!("linkfit-fit-cli-{}", std::process::id()));
     let run = Command::new(env!("CARGO_BIN_EXE_linkfit"))
         .args([
@@ -25,19 +23,14 @@ fn fit_writes_the_output_folder() {
         .unwrap();
     let stdout = String::from_utf8_lossy(&run.stdout);
     let stderr = String::from_utf8_lossy(&run.stderr);
-    let trc_pending = stderr.contains("TRC writer not written yet");
-    if !trc_pending {
-        assert!(run.status.success(), "{stderr}");
-        assert!(
-            stdout.contains("hip") && stdout.contains("mean ± SD"),
-            "{stdout}"
-        );
-        for f in ["joint_centres.trc", "vmarkers.trc"] {
-            let text = std::fs::read_to_string(out.join(f)).unwrap();
-            assert!(text.starts_with("PathFileType"), "{f}");
-        }
-    } else {
-        println!("TRC writer not merged yet: skipping the TRC files");
+    assert!(run.status.success(), "{stderr}");
+    assert!(
+        stdout.contains("hip") && stdout.contains("mean ± SD"),
+        "{stdout}"
+    );
+    for f in ["joint_centres.trc", "vmarkers.trc"] {
+        let text = std::fs::read_to_string(out.join(f)).unwrap();
+        assert!(text.starts_with("PathFileType"), "{f}");
     }
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();

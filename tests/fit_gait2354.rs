@@ -5,6 +5,8 @@
 //! clusters), segment lengths are adult values, and the v-marker errors are reported. OpenSim's
 //! own inverse kinematics of the walk gives the knee flexion range to compare with (reported).
 
+mod common;
+
 use std::path::{Path, PathBuf};
 
 use linkfit::estimate::{fit, FitOptions};
@@ -13,14 +15,7 @@ use linkfit::Trial;
 use nalgebra::{Matrix3, Vector3};
 
 fn folder() -> Option<PathBuf> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/data/opensim-models/Pipelines/Gait2354_Simbody");
-    if p.exists() {
-        Some(p)
-    } else {
-        println!("skipping: {} absent", p.display());
-        None
-    }
+    common::need::data_file("opensim-models/Pipelines/Gait2354_Simbody")
 }
 
 fn at(trial: &Trial, label: &str, t: usize) -> Option<Vector3<f64>> {

@@ -3,6 +3,8 @@
 //! its reason; Step 1 unchanged where a gap does not reach; Step 2 changed only slightly; gap
 //! filling flagged, never beyond its maximum.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -14,15 +16,7 @@ use linkfit::Trial;
 use serde_json::Value;
 
 fn data(rel: &str) -> Option<PathBuf> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/data")
-        .join(rel);
-    if p.exists() {
-        Some(p)
-    } else {
-        println!("skipping: {} absent", p.display());
-        None
-    }
+    common::need::data_file(rel)
 }
 
 fn temp_dir(name: &str) -> PathBuf {

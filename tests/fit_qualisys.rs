@@ -1,7 +1,7 @@
 //! The fit of the paper's right-leg model on the real `ezc3d-testFiles/Qualisys.c3d` walk
 //! (IOR labels, renamed automatically).
 
-use std::path::Path;
+mod common;
 
 use linkfit::estimate::{fit, FitOptions, FrameChoice};
 use linkfit::model::{builtin, labels};
@@ -9,12 +9,9 @@ use nalgebra::Vector3;
 
 #[test]
 fn qualisys_walk_fits_with_anatomical_centres() {
-    let path =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/ezc3d-testFiles/Qualisys.c3d");
-    if !path.exists() {
-        println!("skipping: {} absent", path.display());
+    let Some(path) = common::need::data_file("ezc3d-testFiles/Qualisys.c3d") else {
         return;
-    }
+    };
     let mut trial = linkfit::io::read_trial(&path).unwrap();
     let model = builtin::paper_right_leg();
     labels::apply(&mut trial, &model, None).unwrap();

@@ -1,6 +1,8 @@
 //! Model files and label maps: loading, every check's error, ordering, round trips, the shipped
 //! examples against the data they are for.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 
 use linkfit::model::{self, labels, FrameMethod, LabelMap, ModelError, Point};
@@ -271,10 +273,6 @@ fn examples() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("examples")
 }
 
-fn data() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data")
-}
-
 /// The marker names of a TRC file's header (its fourth line: `Frame#`, `Time`, then one name
 /// per marker, each followed by two empty columns).
 fn trc_marker_names(path: &Path) -> Vec<String> {
@@ -295,11 +293,11 @@ fn gait2354_example_loads_and_names_only_markers_of_the_walk() {
     let m = model::load_file(&examples().join("models/gait2354-right-leg.toml")).unwrap();
     assert_eq!(m.segments.len(), 4);
     assert_eq!(m.joints.len(), 3);
-    let trc = data().join("opensim-models/Pipelines/Gait2354_Simbody/subject01_walk1.trc");
-    if !trc.exists() {
-        println!("skipping: {} not found", trc.display());
+    let Some(trc) =
+        common::need::data_file("opensim-models/Pipelines/Gait2354_Simbody/subject01_walk1.trc")
+    else {
         return;
-    }
+    };
     let names = trc_marker_names(&trc);
     assert_eq!(names.len(), 41);
     for s in &m.segments {

@@ -1,7 +1,9 @@
 //! OpenSim itself reads linkfit's exports: `angles.mot` through `opensim.Storage` and the
 //! `joint_centres.trc` / `vmarkers.trc` through `opensim.TimeSeriesTableVec3`, by the Python
-//! bindings of OpenSim 4.x (`pip install opensim`). Skipped, with a message, where Python or
-//! the `opensim` package is absent.
+//! bindings of OpenSim 4.x (`pip install opensim`), run by `LINKFIT_PYTHON` (default
+//! `python3`). Skipped, with a line saying so, where that Python cannot import `opensim`.
+
+mod common;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -16,15 +18,6 @@ fn linkfit(args: &[&str]) {
         "linkfit {args:?} failed: {}",
         String::from_utf8_lossy(&out.stderr)
     );
-}
-
-fn opensim_available() -> bool {
-    Command::new("python3")
-        .args(["-c", "import opensim"])
-        .current_dir(std::env::temp_dir())
-        .output()
-        .map(|o| o.status.success())
-        .unwrap_or(false)
 }
 
 fn temp_dir() -> PathBuf {
@@ -47,10 +40,9 @@ fn csv_column(path: &Path, column: &str) -> Vec<f64> {
 
 #[test]
 fn opensim_reads_the_mot_and_trc_exports() {
-    if !opensim_available() {
-        eprintln!("skipping: Python's opensim package is not installed (pip install opensim)");
+    let Some(python) = common::need::python_with_opensim() else {
         return;
-    }
+    };
     let dir = temp_dir();
     let trial = dir.join("walk.c3d");
     let out = dir.join("fit");
@@ -93,7 +85,7 @@ for f in ['joint_centres', 'vmarkers']:
 print(json.dumps(res))
 "#;
     // OpenSim writes opensim.log into its working folder: keep it in the temp folder.
-    let run = Command::new("python3")
+    let run = Command::new(&python)
         .args(["-c", script, out_s])
         .current_dir(&dir)
         .output()

@@ -25,7 +25,7 @@ fn range(k: &Kinematics, model: &Model, joint: &str, i: usize) -> (f64, f64) {
 
 #[test]
 fn qualisys_both_legs_look_like_gait() {
-    let Some(data) = common::data_dir("qualisys_both_legs_look_like_gait") else {
+    let Some(data) = common::need::data_dir() else {
         return;
     };
     let mut trial = linkfit::io::read_trial(data.join("ezc3d-testFiles/Qualisys.c3d")).unwrap();

@@ -15,7 +15,8 @@ use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use common::chromium::{chromium, dump_self_check, run_chromium};
+use common::chromium::{dump_self_check, run_chromium};
+use common::need::chromium;
 
 use linkfit::report::{
     render_html, write_report, AngleSeries, ErrorSeries, ErrorStats, JointCentreSeries, JointInfo,
@@ -301,7 +302,6 @@ fn report_opens_in_headless_chromium_and_checks_itself() {
     let page = dir.join("report.html");
     write_report(&page, &data).unwrap();
     let Some(exe) = chromium() else {
-        println!("SKIPPED: chromium not found (apt-get install -y chromium)");
         return;
     };
     let check = self_check(&exe, &page);
@@ -375,8 +375,6 @@ fn ten_minute_trial_gives_a_small_report() {
         println!("self-check (10-minute trial): {check}");
         assert_eq!(check["ok"], true, "{check}");
         assert_eq!(check["replay_frames"], 3000);
-    } else {
-        println!("SKIPPED browser part: chromium not found");
     }
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -14,7 +14,8 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use common::chromium::{chromium, dump_self_check, run_chromium};
+use common::chromium::{dump_self_check, run_chromium};
+use common::need::chromium;
 
 use linkfit::estimate::FrameChoice;
 use linkfit::pipeline::{run_trial, FitRequest};
@@ -22,10 +23,6 @@ use linkfit::report::{render_html, write_report, ReportData, REPLAY_MAX_FRAMES};
 use linkfit::simulate::{simulate, SimOptions};
 use linkfit::skin::{analyse_fitted, output::report_grid, SkinOptions};
 use linkfit::trial::Trial;
-
-fn data_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data")
-}
 
 fn temp_dir(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("linkfit-{name}-{}", std::process::id()));
@@ -109,7 +106,6 @@ fn check_report(
         html.len() as f64 / 1e6
     );
     let Some(exe) = chromium() else {
-        println!("SKIPPED browser part: chromium not found (apt-get install -y chromium)");
         return data;
     };
     let (check, secs) = self_check(&exe, &page);
@@ -156,19 +152,10 @@ fn check_report(
 
 #[test]
 fn qualisys_report_opens_offline_and_checks_itself() {
-    let path = data_dir().join("ezc3d-testFiles/Qualisys.c3d");
-    if !path.is_file() {
-        println!("SKIPPED: {} not found", path.display());
+    let Some(path) = common::need::data_file("ezc3d-testFiles/Qualisys.c3d") else {
         return;
-    }
-    let mut trial = match linkfit::io::read_trial(&path) {
-        Ok(t) => t,
-        Err(e) if matches!(e.kind, linkfit::io::ErrorKind::Unsupported(_)) => {
-            println!("SKIPPED: this build cannot read C3D yet ({e})");
-            return;
-        }
-        Err(e) => panic!("{e}"),
     };
+    let mut trial = linkfit::io::read_trial(&path).unwrap();
     let model = linkfit::model::builtin::get("paper-right-leg").unwrap();
     linkfit::model::labels::apply(&mut trial, &model, None).unwrap();
     // The paper's triads (the model's own method): the pelvis triad of this trial is fragile.

@@ -380,10 +380,6 @@ fn cli_simulate_writes_trial_and_truth() {
             .output()
             .unwrap();
         let stderr = String::from_utf8_lossy(&out.stderr);
-        if stderr.contains("not written yet") {
-            println!("skipping {ext}: its writer is not in this build ({stderr})");
-            continue;
-        }
         assert!(out.status.success(), "{stderr}");
         let json: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(&truth).unwrap()).unwrap();

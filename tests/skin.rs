@@ -3,7 +3,7 @@
 //! and of the linearisation with small amplitudes, the paper's geometric pattern on a simulated
 //! thigh, cluster frames, errors, the ranking, and the paper's subject vs `Qualisys.c3d`.
 
-use std::path::Path;
+mod common;
 
 use linkfit::estimate::{anatomical_kinematics, fit, AnatomyOptions, FitOptions};
 use linkfit::model::{builtin, labels, Model};
@@ -495,19 +495,8 @@ const PAPER: &[(&str, Axis, usize, f64)] = &[
 ];
 
 fn qualisys() -> Option<(Trial, Model)> {
-    let path =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/ezc3d-testFiles/Qualisys.c3d");
-    if !path.exists() {
-        println!("skipping: {} absent", path.display());
-        return None;
-    }
-    let mut trial = match linkfit::io::read_trial(&path) {
-        Ok(t) => t,
-        Err(e) => {
-            println!("skipping: {e} (io::read_trial cannot read it yet)");
-            return None;
-        }
-    };
+    let path = qualisys_path()?;
+    let mut trial = linkfit::io::read_trial(&path).unwrap();
     let m = model();
     labels::apply(&mut trial, &m, None).unwrap();
     Some((trial, m))
@@ -621,17 +610,7 @@ fn qualisys_thigh_beside_the_paper() {
 }
 
 fn qualisys_path() -> Option<std::path::PathBuf> {
-    let path =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/ezc3d-testFiles/Qualisys.c3d");
-    if !path.exists() {
-        println!("skipping: {} absent", path.display());
-        return None;
-    }
-    if let Err(e) = linkfit::io::read_trial(&path) {
-        println!("skipping: {e} (io::read_trial cannot read it yet)");
-        return None;
-    }
-    Some(path)
+    common::need::data_file("ezc3d-testFiles/Qualisys.c3d")
 }
 
 fn linkfit_skin(args: &[&str]) -> std::process::Output {

@@ -6,7 +6,8 @@
 
 mod common;
 
-use common::{data_dir, rotation_angle, table_frames};
+use common::need::data_dir;
+use common::{rotation_angle, table_frames};
 use linkfit::estimate::calibration::LandmarkGap;
 use linkfit::estimate::euler::{EulerAngles, Sequence};
 use linkfit::estimate::{
@@ -300,7 +301,7 @@ fn calibrated_walk(
 
 #[test]
 fn sample_26_walks_with_static_calibration() {
-    let Some(data) = data_dir("sample_26_walks_with_static_calibration") else {
+    let Some(data) = data_dir() else {
         return;
     };
     let dir = data.join("c3dio/tests/c3d_org_samples/sample_26");
@@ -358,7 +359,7 @@ fn sample_26_walks_with_static_calibration() {
 
 #[test]
 fn innovative_sports_training_pair_with_static_calibration() {
-    let Some(data) = data_dir("innovative_sports_training_pair") else {
+    let Some(data) = data_dir() else {
         return;
     };
     let dir = data.join("c3dio/tests/c3d_org_samples/sample_00/Innovative Sports Training");

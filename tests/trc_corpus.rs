@@ -12,19 +12,15 @@
 //!
 //! Tests skip, with a message, when the corpus is absent.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 
 use linkfit::io::trc;
 use linkfit::trial::LengthUnit;
 
 fn data_dir() -> Option<PathBuf> {
-    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
-    if d.is_dir() {
-        Some(d)
-    } else {
-        eprintln!("skipping: {} not found", d.display());
-        None
-    }
+    common::need::data_dir()
 }
 
 fn find_trc(dir: &Path, out: &mut Vec<PathBuf>) {

@@ -1,20 +1,10 @@
-//! Headless Chromium for the report tests: find it, open a page, read the page's self-check.
+//! Headless Chromium for the report tests: open a page, read the page's self-check (finding
+//! Chromium, or skipping without it, is [`super::need::chromium`]'s).
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
-
-/// `/usr/bin/chromium`, else `chromium` on PATH.
-pub fn chromium() -> Option<PathBuf> {
-    let fixed = PathBuf::from("/usr/bin/chromium");
-    if fixed.is_file() {
-        return Some(fixed);
-    }
-    std::env::split_paths(&std::env::var_os("PATH")?)
-        .map(|d| d.join("chromium"))
-        .find(|p| p.is_file())
-}
 
 /// Runs headless Chromium on `page` with `extra` arguments, stdout to `out`, with a fresh
 /// profile and no background networking; whether it exited successfully within two minutes

@@ -1,9 +1,12 @@
-//! Shared helpers of the Step-3 tests: the anatomical frames of DESIGN.md's table computed
+//! Shared helpers of the tests: what a test needs and how it skips without it ([`need`]: the
+//! shared recordings through `LINKFIT_DATA`, Chromium, Python's opensim), headless Chromium
+//! ([`chromium`]), and for the Step-3 tests the anatomical frames of DESIGN.md's table computed
 //! directly from true landmark positions and joint centres.
 
 #![allow(dead_code)]
 
 pub mod chromium;
+pub mod need;
 
 use nalgebra::{Matrix3, Vector3};
 
@@ -64,15 +67,4 @@ pub fn table_frames(
         p("MTP5") - p("MTP2"),
     );
     [pelvis, thigh, shank, foot]
-}
-
-/// `../shared/data`, or `None` (with a line saying the test skips) when absent.
-pub fn data_dir(test: &str) -> Option<std::path::PathBuf> {
-    let d = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
-    if d.is_dir() {
-        Some(d)
-    } else {
-        println!("{test}: ../shared/data is absent, skipping");
-        None
-    }
 }

@@ -65,6 +65,77 @@ pub enum PipelineError {
     /// Step 3.
     #[error(transparent)]
     Anatomy(#[from] AnatomyError),
+    /// The point rate is not a positive finite number, so the frames have no times.
+    #[error(
+        "{source_name}: the point rate {rate_hz} Hz is not a positive number, so its frames have \
+         no times (the file must state its rate)"
+    )]
+    BadRate {
+        /// The trial.
+        source_name: String,
+        /// The rate (Hz).
+        rate_hz: f64,
+    },
+    /// A marker coordinate beyond [`MAX_COORDINATE_M`].
+    #[error(
+        "{source_name}: marker {marker} in frame {frame} is {value_m:e} m from the lab's origin; \
+         linkfit computes with coordinates within ±{MAX_COORDINATE_M:e} m (check the file's \
+         units, or its POINT:SCALE)"
+    )]
+    OutOfRange {
+        /// The trial.
+        source_name: String,
+        /// The marker's label.
+        marker: String,
+        /// The frame, as the file numbers it.
+        frame: u64,
+        /// The coordinate (m).
+        value_m: f64,
+    },
+}
+
+/// Largest marker coordinate (m, in absolute value) that a fit accepts: 2⁴⁰ m ≈ 1.1e12 m, where
+/// the spacing of double-precision numbers reaches 0.24 mm, coarser than a marker is measured.
+/// Beyond it a fit would compute with positions that no longer resolve a marker cluster, and
+/// from about 1e75 m its products overflow (a triangle's normal grows with the fourth power of
+/// its size).
+pub const MAX_COORDINATE_M: f64 = 1_099_511_627_776.0;
+
+/// [`PipelineError::BadRate`] for a rate that is not a positive finite number, and
+/// [`PipelineError::OutOfRange`] for the first sample of `trial` beyond [`MAX_COORDINATE_M`].
+fn check_range(trial: &Trial) -> Result<(), PipelineError> {
+    if !(trial.point_rate_hz.is_finite() && trial.point_rate_hz > 0.0) {
+        return Err(PipelineError::BadRate {
+            source_name: trial.source.clone(),
+            rate_hz: trial.point_rate_hz,
+        });
+    }
+    let n = trial.markers.n_markers().max(1);
+    let far = trial
+        .markers
+        .raw_metres()
+        .iter()
+        .position(|p| p.iter().any(|v| v.abs() > MAX_COORDINATE_M));
+    match far {
+        None => Ok(()),
+        Some(i) => {
+            let p = trial.markers.raw_metres()[i];
+            let value_m = p
+                .into_iter()
+                .fold(0.0, |a: f64, v| if v.abs() > a.abs() { v } else { a });
+            Err(PipelineError::OutOfRange {
+                source_name: trial.source.clone(),
+                marker: trial
+                    .markers
+                    .labels()
+                    .get(i % n)
+                    .cloned()
+                    .unwrap_or_default(),
+                frame: u64::from(trial.first_frame) + (i / n) as u64,
+                value_m,
+            })
+        }
+    }
 }
 
 /// Reads the trial `path` and names it as its source, with messages that say what to do: a
@@ -131,6 +202,10 @@ pub fn run_trial(
     static_trial: Option<Trial>,
 ) -> Result<Fitted, PipelineError> {
     let mut notes = Vec::new();
+    check_range(&trial)?;
+    if let Some(st) = &static_trial {
+        check_range(st)?;
+    }
     linkfit_data::model::labels::apply(&mut trial, &model, map)?;
     // Gap detection always; exact (0, 0, 0) samples are occlusions in some exporters' files,
     // never data; filling and filtering when asked.

@@ -37,7 +37,9 @@
 //! hip flexion 5 ± 25°, adduction ±8°, rotation ±10°; knee flexion 2–60° (loading bump and swing
 //! peak), ab/adduction ±3°, rotation ±6°; ankle flexion ±15°, inversion ±6°, rotation ±5°.
 //! Every joint thus rotates about three axes and every centre is determined. The pelvis height
-//! is set so that the lowest foot marker just clears the floor (12 mm).
+//! is set so that the lowest foot marker just clears the floor (12 mm). The postures are built
+//! from unit quaternions by this module's own code, not by the estimation's `euler` module, so
+//! that a convention error there cannot hide in the truth.
 //!
 //! # Perturbations
 //!
@@ -53,12 +55,13 @@
 //! draws unchanged.
 
 mod rng;
+mod rotation;
 
 use nalgebra::{Matrix3, Vector3};
 
-use crate::estimate::euler::{rx, ry, rz};
 use linkfit_data::trial::{Markers, Trial};
 pub use rng::Rng;
+use rotation::{about_z, xyz};
 
 /// Options of [`simulate`]. [`Default`] gives a clean 4-second walk at 300 Hz.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -297,11 +300,6 @@ fn body() -> Body {
     }
 }
 
-/// `Rx(a[0]) Ry(a[1]) Rz(a[2])`.
-fn xyz(a: [f64; 3]) -> Matrix3<f64> {
-    rx(a[0]) * ry(a[1]) * rz(a[2])
-}
-
 /// A periodic bump centred at phase `mu` (rad), 1 at its peak; `kappa` sets its narrowness.
 fn bump(phi: f64, mu: f64, kappa: f64) -> f64 {
     (kappa * ((phi - mu).cos() - 1.0)).exp()
@@ -442,7 +440,7 @@ const STREAM_GAPS: u64 = 3;
 pub fn simulate(opts: &SimOptions) -> Result<Simulation, SimError> {
     check(opts)?;
     let b = body();
-    let yaw = rz(opts.yaw_deg.to_radians());
+    let yaw = about_z(opts.yaw_deg.to_radians());
     let n = opts.frames;
 
     // Pelvis height: the lowest foot marker 12 mm above the floor over one cycle.

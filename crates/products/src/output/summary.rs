@@ -4,7 +4,7 @@
 
 use serde_json::{json, Map, Value};
 
-use linkfit_core::estimate::{EulerAngles, Fit, Sequence};
+use linkfit_core::estimate::{ErrorStats, EulerAngles, Fit, Sequence};
 
 fn v3(v: &nalgebra::Vector3<f64>) -> Value {
     json!([v.x, v.y, v.z])
@@ -42,6 +42,20 @@ pub fn near_singular_counts(fit: &Fit) -> Vec<(String, usize)> {
     out
 }
 
+/// v-marker error statistics: `frames`, then `mean_m`, `variance_m2`, `sd_m`, `rms_m`, `max_m`
+/// — all `null` when no frame was counted (missing, never zero).
+fn stats_value(st: &ErrorStats) -> Value {
+    let counted = |v: f64| (st.frames > 0 && v.is_finite()).then_some(v);
+    json!({
+        "frames": st.frames,
+        "mean_m": counted(st.mean_m),
+        "variance_m2": counted(st.variance_m2),
+        "sd_m": counted(st.sd_m),
+        "rms_m": counted(st.rms_m),
+        "max_m": counted(st.max_m),
+    })
+}
+
 /// The content of `summary.json` (keys documented in the README).
 pub fn summary_json(fit: &Fit) -> Value {
     let mut segments = Map::new();
@@ -53,7 +67,7 @@ pub fn summary_json(fit: &Fit) -> Value {
                 "length_m": s.length_m,
                 "frame_method": s.method.as_str(),
                 "frames_with_pose": s.link.present(),
-                "vmarker_error": st,
+                "vmarker_error": st.map(stats_value),
             }),
         );
     }
@@ -85,19 +99,13 @@ pub fn summary_json(fit: &Fit) -> Value {
     }
     let mut vmarkers = Map::new();
     for v in &fit.vmarkers {
-        vmarkers.insert(
-            v.label.clone(),
-            json!({
-                "segment": fit.segments[v.segment].name,
-                "local_m": v.local.as_ref().map(v3),
-                "frames": v.stats.frames,
-                "mean_m": v.stats.mean_m,
-                "variance_m2": v.stats.variance_m2,
-                "sd_m": v.stats.sd_m,
-                "rms_m": v.stats.rms_m,
-                "max_m": v.stats.max_m,
-            }),
-        );
+        let mut entry = Map::new();
+        entry.insert("segment".into(), json!(fit.segments[v.segment].name));
+        entry.insert("local_m".into(), json!(v.local.as_ref().map(v3)));
+        if let Value::Object(st) = stats_value(&v.stats) {
+            entry.extend(st);
+        }
+        vmarkers.insert(v.label.clone(), Value::Object(entry));
     }
     let missing: Vec<Value> = fit
         .missing_runs()
@@ -140,7 +148,21 @@ pub fn record_input(
 ) -> Result<(), linkfit_io::Error> {
     use linkfit_io::{Error, ErrorKind};
     let path = dir.join("summary.json");
-    let text = std::fs::read(&path).map_err(|e| Error::new(&path, ErrorKind::Os(e)))?;
+    let text = std::fs::read(&path).map_err(|e| {
+        if e.kind() == std::io::ErrorKind::NotFound {
+            let why = if dir.is_dir() {
+                "no such file: this folder holds no fit (fit a trial into it first)"
+            } else {
+                "no such folder: give the output folder of a fit"
+            };
+            Error::new(
+                &path,
+                ErrorKind::Os(std::io::Error::new(std::io::ErrorKind::NotFound, why)),
+            )
+        } else {
+            Error::new(&path, ErrorKind::Os(e))
+        }
+    })?;
     let mut v: Value = serde_json::from_slice(&text)
         .map_err(|e| Error::malformed(&path, format!("not JSON: {e}")))?;
     let Some(obj) = v.as_object_mut() else {
@@ -158,7 +180,21 @@ pub fn record_input(
 pub fn read_input(dir: &std::path::Path) -> Result<linkfit_data::FitRequest, linkfit_io::Error> {
     use linkfit_io::{Error, ErrorKind};
     let path = dir.join("summary.json");
-    let text = std::fs::read(&path).map_err(|e| Error::new(&path, ErrorKind::Os(e)))?;
+    let text = std::fs::read(&path).map_err(|e| {
+        if e.kind() == std::io::ErrorKind::NotFound {
+            let why = if dir.is_dir() {
+                "no such file: this folder holds no fit (fit a trial into it first)"
+            } else {
+                "no such folder: give the output folder of a fit"
+            };
+            Error::new(
+                &path,
+                ErrorKind::Os(std::io::Error::new(std::io::ErrorKind::NotFound, why)),
+            )
+        } else {
+            Error::new(&path, ErrorKind::Os(e))
+        }
+    })?;
     let v: Value = serde_json::from_slice(&text)
         .map_err(|e| Error::malformed(&path, format!("not JSON: {e}")))?;
     let input = v.get("input").cloned().ok_or_else(|| {

@@ -2,7 +2,7 @@
 
 use std::fmt::Write;
 
-use linkfit_core::estimate::Fit;
+use linkfit_core::estimate::{ErrorStats, Fit};
 
 /// The summary: joints (residual RMS in mm, condition, frames used), segment lengths,
 /// v-marker errors per marker and per segment (mean ± SD and mean ± variance in cm, as the
@@ -63,32 +63,31 @@ pub fn summary_text(fit: &Fit) -> String {
             s,
             "\nv-marker error (cm)  mean ± SD       mean ± variance   max"
         );
+        let row = |s: &mut String, label: &str, segment: &str, st: &ErrorStats| {
+            if st.frames == 0 {
+                let _ = writeln!(
+                    s,
+                    "{label:<8} {segment:<10} no frame (no link pose where the marker is seen)"
+                );
+            } else {
+                let _ = writeln!(
+                    s,
+                    "{:<8} {:<10} {:.3} ± {:.3}   {:.3} ± {:.3}     {:.3}",
+                    label,
+                    segment,
+                    st.mean_m * 100.0,
+                    st.sd_m * 100.0,
+                    st.mean_m * 100.0,
+                    st.variance_m2 * 1e4,
+                    st.max_m * 100.0
+                );
+            }
+        };
         for v in &fit.vmarkers {
-            let st = &v.stats;
-            let _ = writeln!(
-                s,
-                "{:<8} {:<10} {:.3} ± {:.3}   {:.3} ± {:.3}     {:.3}",
-                v.label,
-                fit.segments[v.segment].name,
-                st.mean_m * 100.0,
-                st.sd_m * 100.0,
-                st.mean_m * 100.0,
-                st.variance_m2 * 1e4,
-                st.max_m * 100.0
-            );
+            row(&mut s, &v.label, &fit.segments[v.segment].name, &v.stats);
         }
         for (g, st) in fit.segments.iter().zip(&fit.segment_vmarker_stats) {
-            let _ = writeln!(
-                s,
-                "{:<8} {:<10} {:.3} ± {:.3}   {:.3} ± {:.3}     {:.3}",
-                "all",
-                g.name,
-                st.mean_m * 100.0,
-                st.sd_m * 100.0,
-                st.mean_m * 100.0,
-                st.variance_m2 * 1e4,
-                st.max_m * 100.0
-            );
+            row(&mut s, "all", &g.name, st);
         }
     }
     if !fit.warnings.is_empty() {
