@@ -5,7 +5,7 @@
 set -eu
 here=$(cd "$(dirname "$0")" && pwd)
 data=${LINKFIT_DATA:-$here/../../shared/data}
-mkdir -p "$here/corpus/c3d" "$here/corpus/trc" "$here/corpus/model_toml" "$here/corpus/label_map"
+mkdir -p "$here/corpus/c3d" "$here/corpus/trc" "$here/corpus/model_toml" "$here/corpus/label_map" "$here/corpus/fit"
 if [ -d "$data" ]; then
     find "$data" -iname '*.c3d' -size -300k -type f | sort | while read -r f; do
         cp "$f" "$here/corpus/c3d/$(echo "$f" | cksum | cut -d' ' -f1).c3d"

@@ -5,9 +5,8 @@
 
 mod common;
 
-use common::{rotation_angle, table_frames};
-use linkfit::estimate::angles::clinical_angles;
-use linkfit::estimate::euler::{EulerAngles, Sequence};
+use common::{angles, rotation_angle, table_frames};
+use linkfit::estimate::euler::Sequence;
 use linkfit::estimate::{
     anatomical_kinematics, fit, AnatomyError, AnatomyOptions, FitOptions, FrameKind,
 };
@@ -45,14 +44,20 @@ fn check_against_truth(yaw: f64, seq: Sequence) {
         }
         let kinds = [JointKind::Hip, JointKind::Knee, JointKind::Ankle];
         for (j, kind) in kinds.iter().enumerate() {
+            // The angles by the test's own closed forms and sign table (common::angles).
             let rel = expected[j].1.transpose() * expected[j + 1].1;
-            let e = EulerAngles::of(&rel, seq);
+            let isb = seq == Sequence::Zxy;
+            let e = if isb {
+                angles::zxy(&rel)
+            } else {
+                angles::xyz(&rel)
+            };
             let g = k.joints[j].euler[t].unwrap();
-            for (x, y) in [(e.phi, g.phi), (e.theta, g.theta), (e.psi, g.psi)] {
+            for (x, y) in e.iter().zip([g.phi, g.theta, g.psi]) {
                 worst_angle = worst_angle.max((x - y).abs());
             }
             let c = k.joints[j].clinical(t, seq).unwrap();
-            let ce = clinical_angles(*kind, Side::Right, seq, &e);
+            let ce = angles::clinical(&rel, isb, *kind == JointKind::Knee, false);
             for (x, y) in c.iter().zip(ce) {
                 worst_angle = worst_angle.max((x - y).abs());
             }

@@ -748,10 +748,10 @@ fn judge(
             None => Outcome::Ok,
         },
         Some(1) => {
-            let msg = stderr.trim();
-            if !msg.starts_with("error:") {
+            // Warnings may come first; the error is the line that starts with "error:".
+            let Some(msg) = stderr.lines().find(|l| l.starts_with("error:")) else {
                 return Outcome::Bad(format!("exit 1 without an error message: {stderr}"));
-            }
+            };
             if names.iter().any(|n| msg.contains(n.as_str())) {
                 Outcome::NamedError
             } else {
@@ -1036,7 +1036,7 @@ fn every_command_on_every_degenerate_trial_ends_in_a_named_error_or_finite_outpu
     let bad = tally.bad.into_inner().unwrap();
     let runs = tally.runs.load(Ordering::Relaxed);
     let panics = bad.iter().filter(|b| b.contains(": panic:")).count();
-    println!(
+    common::need::tell(&format!(
         "degenerate trials: {} trials ({} generated, {corpus_cases} corrupted corpus) × 6 commands = {runs} runs: \
          {} finished with NaN-free outputs, {} with a named error, {} bad ({panics} panics)",
         cases.len(),
@@ -1044,12 +1044,117 @@ fn every_command_on_every_degenerate_trial_ends_in_a_named_error_or_finite_outpu
         tally.ok.load(Ordering::Relaxed),
         tally.errors.load(Ordering::Relaxed),
         bad.len()
-    );
+    ));
     assert!(
         bad.is_empty(),
         "{} bad runs:\n{}",
         bad.len(),
         bad.join("\n")
     );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn extreme_options_end_in_a_named_error_or_finite_outputs() {
+    let dir = std::env::temp_dir().join(format!("linkfit-options-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let landmarks = dir.join("landmarks.toml");
+    std::fs::write(&landmarks, landmark_model_text()).unwrap();
+    let walk_file = dir.join("walk.trc");
+    std::fs::write(&walk_file, walk(240, 0.0005).trc("walk.trc")).unwrap();
+    let s = |p: &Path| p.to_string_lossy().into_owned();
+    let (walk_s, lm) = (s(&walk_file), s(&landmarks));
+    let mut runs: Vec<Vec<String>> = Vec::new();
+    let fit = |extra: &[&str]| -> Vec<String> {
+        ["fit", &walk_s, "--model", "paper-right-leg"]
+            .iter()
+            .chain(extra)
+            .map(|a| a.to_string())
+            .collect()
+    };
+    for v in ["0", "-5", "NaN", "inf", "1e-300", "49.9999", "50", "1e300"] {
+        runs.push(fit(&[&format!("--lowpass={v}")]));
+    }
+    for v in ["0", "1", "18446744073709551615"] {
+        runs.push(fit(&["--fill-gaps", v]));
+    }
+    for v in ["NaN", "-1", "0", "1e300"] {
+        let tolerance = format!("--cluster-tolerance-mm={v}");
+        let mut r = fit(&["--static", &walk_s, &tolerance]);
+        r[3].clone_from(&lm);
+        runs.push(r);
+    }
+    runs.push(fit(&[
+        "--angles",
+        "isb",
+        "--tentative",
+        "--frames",
+        "cluster",
+    ]));
+    let skin = |extra: &[&str]| -> Vec<String> {
+        [
+            "skin",
+            &walk_s,
+            "--model",
+            "paper-right-leg",
+            "--segment",
+            "thigh",
+        ]
+        .iter()
+        .chain(extra)
+        .map(|a| a.to_string())
+        .collect()
+    };
+    for v in ["NaN", "-1", "0", "1e300", "inf"] {
+        runs.push(skin(&["--amplitude", v]));
+    }
+    for v in ["0", "-1", "NaN", "49.99", "50", "1e9"] {
+        runs.push(skin(&["--frequency", v]));
+    }
+    for m in [
+        "GT,GT,LE",
+        "GT,LE",
+        "LE,ME,GT,TT",
+        "NOPE,LE,ME",
+        "GT,LE,ME,GT",
+    ] {
+        runs.push(skin(&["--markers", m, "--rank"]));
+    }
+    let mut nope = skin(&[]);
+    nope[5] = "nope".into();
+    runs.push(nope);
+    let names: Vec<String> = [
+        "walk.trc",
+        "cut-off",
+        "Nyquist",
+        "amplitude",
+        "frequency",
+        "tolerance",
+        "marker",
+        "segment",
+        "nope",
+        "NOPE",
+        "GT",
+    ]
+    .map(String::from)
+    .to_vec();
+    let (mut ok, mut errors, mut bad) = (0, 0, Vec::new());
+    for (k, mut args) in runs.into_iter().enumerate() {
+        let out = dir.join(format!("out-{k}"));
+        args.extend(["--out".to_string(), s(&out)]);
+        let r = run(&args);
+        match judge(&r, Some(&out), Some(&walk_file), &names) {
+            Outcome::Ok => ok += 1,
+            Outcome::NamedError => errors += 1,
+            Outcome::Bad(why) => bad.push(format!("{}: {why}", args[2..].join(" "))),
+        }
+    }
+    common::need::tell(&format!(
+        "extreme options: {} runs: {ok} finished with NaN-free outputs, {errors} with a named error, {} bad",
+        ok + errors + bad.len(),
+        bad.len()
+    ));
+    assert!(bad.is_empty(), "{}", bad.join("\n"));
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -8,8 +8,8 @@ mod common;
 use std::collections::HashMap;
 use std::path::PathBuf;
 
-use common::table_frames;
-use linkfit::estimate::{fit, EulerAngles, Fit, FitOptions, Sequence};
+use common::{angles, table_frames};
+use linkfit::estimate::{fit, Fit, FitOptions};
 use linkfit::export::bvh::{self, BvhOptions, Up};
 use linkfit::export::{mot, write_exports, ExportFormat};
 use linkfit::pipeline::{run_trial, FitRequest, Fitted};
@@ -213,8 +213,8 @@ fn mot_of_step3_has_the_clinical_angles_of_the_kinematics_and_the_truth() {
         let hjc = nalgebra::Vector3::from(truth.joints[0].centre_m[t]);
         let kjc = nalgebra::Vector3::from(truth.joints[1].centre_m[t]);
         let fr = table_frames(&p, hjc, kjc);
-        let e = EulerAngles::of(&(fr[1].1.transpose() * fr[2].1), Sequence::Xyz);
-        vs_table = vs_table.max((written + e.psi.to_degrees()).abs());
+        let psi = angles::xyz(&(fr[1].1.transpose() * fr[2].1))[2];
+        vs_table = vs_table.max((written + psi.to_degrees()).abs());
         // The simulator's driven knee angle is that of its bone frames (knee flexion is -psi
         // there), which the table's frames do not reproduce exactly: the thigh's y axis points
         // to mid(LE, ME), 5 mm off the knee centre, and LE-ME, LM-MM are not exactly along the

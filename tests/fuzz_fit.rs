@@ -5,6 +5,7 @@
 //! `LINKFIT_FUZZ_SCALE=N` runs N times as many inputs; `LINKFIT_FUZZ_ONLY=K` reruns input K.
 //! Coverage-guided runs: `cd fuzz && cargo +nightly fuzz run fit`.
 
+mod common;
 #[path = "../fuzz/fit_body.rs"]
 mod fit_body;
 
@@ -61,11 +62,11 @@ fn the_fit_fuzz_target_on_seeded_inputs_finds_nothing() {
             }
         }
     }
-    println!(
+    common::need::tell(&format!(
         "fit fuzz body: {} inputs: {fitted} fitted with finite outputs, {refused} clear errors, {} findings",
         runs.len(),
         findings.len()
-    );
+    ));
     assert!(findings.is_empty(), "{}", findings.join("\n"));
     // Both outcomes are reached: the inputs are neither all hopeless nor all harmless.
     if only.is_none() {

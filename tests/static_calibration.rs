@@ -7,9 +7,9 @@
 mod common;
 
 use common::need::data_dir;
-use common::{rotation_angle, table_frames};
+use common::{angles, rotation_angle, table_frames};
 use linkfit::estimate::calibration::LandmarkGap;
-use linkfit::estimate::euler::{EulerAngles, Sequence};
+use linkfit::estimate::euler::Sequence;
 use linkfit::estimate::{
     anatomical_kinematics, calibrate, fit, AnatomyOptions, CalibrationError, CalibrationOptions,
     FitOptions,
@@ -113,11 +113,12 @@ fn reconstructed_landmarks_are_the_true_ones_and_angles_match_the_table() {
             worst = worst.max(rotation_angle(a, &got.rotation));
         }
         for j in 0..3 {
-            let want = EulerAngles::of(&(e[j].1.transpose() * e[j + 1].1), Sequence::Xyz);
+            let want = angles::xyz(&(e[j].1.transpose() * e[j + 1].1));
             let got = k.joints[j].euler[t].unwrap();
             worst = worst
-                .max((want.psi - got.psi).abs())
-                .max((want.phi - got.phi).abs());
+                .max((want[0] - got.phi).abs())
+                .max((want[1] - got.theta).abs())
+                .max((want[2] - got.psi).abs());
         }
     }
     assert!(worst < 1e-6, "{worst} rad");

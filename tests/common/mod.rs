@@ -5,6 +5,7 @@
 
 #![allow(dead_code)]
 
+pub mod angles;
 pub mod chromium;
 pub mod need;
 

@@ -65,8 +65,15 @@ fn say_skipped(what: String, missing: &str) {
     if require_all() {
         panic!("{what}: {missing}; LINKFIT_REQUIRE_ALL=1 forbids skipping");
     }
-    let line = format!("SKIPPED {what}: {missing}\n");
-    let _ = std::io::stderr().lock().write_all(line.as_bytes());
+    tell(&format!("SKIPPED {what}: {missing}"));
+}
+
+/// Writes `line` (and a line break) straight to standard error, where the test harness does
+/// not capture it: for a skip, or a suite's count that belongs in every log.
+pub fn tell(line: &str) {
+    let _ = std::io::stderr()
+        .lock()
+        .write_all(format!("{line}\n").as_bytes());
 }
 
 /// The data root when it is a folder; otherwise skips (see [`skip`]) and returns `None`.

@@ -59,6 +59,11 @@ use rayon::prelude::*;
 /// Largest filter order accepted.
 pub const MAX_ORDER: usize = 20;
 
+/// Smallest cut-off accepted, as a fraction of the sample rate: 1e-5 (0.001 Hz at 100 Hz).
+/// Below it the sections' coefficients lose the digits that set the gain (at 1e-5 the gain at
+/// the cut-off is still right to 1e-7; at 1e-8 to 3 %; at 1e-9 the design underflows).
+pub const MIN_CUTOFF_RATIO: f64 = 1e-5;
+
 /// How the cut-off frequency given by the user relates to the designed filter.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -112,7 +117,8 @@ pub struct Butterworth {
 impl Butterworth {
     /// Designs an order-`order` low-pass at `cutoff_hz` for samples at `rate_hz`, with the
     /// cut-off meaning `convention`. Errors: a rate or cut-off that is not positive and finite,
-    /// a cut-off at or above `rate_hz / 2`, an order outside `1..=MAX_ORDER`.
+    /// a cut-off below [`MIN_CUTOFF_RATIO`] × `rate_hz` or at or above `rate_hz / 2`, an order
+    /// outside `1..=MAX_ORDER`.
     pub fn lowpass(
         order: usize,
         cutoff_hz: f64,
@@ -124,6 +130,13 @@ impl Butterworth {
         }
         if !(cutoff_hz.is_finite() && cutoff_hz > 0.0) {
             return Err(ConditionError::InvalidCutoff { cutoff_hz });
+        }
+        if cutoff_hz < MIN_CUTOFF_RATIO * rate_hz {
+            return Err(ConditionError::CutoffTooLow {
+                cutoff_hz,
+                min_hz: MIN_CUTOFF_RATIO * rate_hz,
+                rate_hz,
+            });
         }
         let nyquist_hz = rate_hz / 2.0;
         if cutoff_hz >= nyquist_hz {
@@ -416,6 +429,28 @@ pub(crate) fn filter_column(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_lowest_cut_off_still_has_its_gain() {
+        for order in [2, 4, 8] {
+            let fc = MIN_CUTOFF_RATIO * 100.0;
+            let f = Butterworth::lowpass(order, fc, 100.0, Cutoff::PerPass).unwrap();
+            assert!(
+                (f.zero_lag_gain(fc) - 0.5).abs() < 1e-7,
+                "{}",
+                f.zero_lag_gain(fc)
+            );
+            assert!((f.gain(0.0) - 1.0).abs() < 1e-12);
+        }
+        assert_eq!(
+            Butterworth::lowpass(4, 1e-300, 100.0, Cutoff::PerPass),
+            Err(ConditionError::CutoffTooLow {
+                cutoff_hz: 1e-300,
+                min_hz: MIN_CUTOFF_RATIO * 100.0,
+                rate_hz: 100.0
+            })
+        );
+    }
 
     #[test]
     fn nyquist_and_bad_values_are_typed_errors() {

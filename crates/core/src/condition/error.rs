@@ -28,6 +28,20 @@ pub enum ConditionError {
         /// The sample rate, Hz.
         rate_hz: f64,
     },
+    /// The low-pass cut-off is too low a fraction of the sample rate to design the filter
+    /// accurately ([`crate::condition::MIN_CUTOFF_RATIO`]).
+    #[error(
+        "low-pass cut-off {cutoff_hz} Hz is below {min_hz} Hz, the lowest a filter at the sample \
+         rate {rate_hz} Hz can be designed for"
+    )]
+    CutoffTooLow {
+        /// The cut-off given, Hz.
+        cutoff_hz: f64,
+        /// The lowest cut-off accepted at this rate, Hz.
+        min_hz: f64,
+        /// The sample rate, Hz.
+        rate_hz: f64,
+    },
     /// The filter order is outside `1..=MAX_ORDER`.
     #[error("Butterworth order {order} is outside 1..={max}")]
     InvalidOrder {

@@ -41,6 +41,7 @@ mod pipeline;
 
 pub use butterworth::{
     lowpass_marker, lowpass_markers, Biquad, Butterworth, Cutoff, FilterRuns, MAX_ORDER,
+    MIN_CUTOFF_RATIO,
 };
 pub use derivative::{acceleration, marker_acceleration, marker_velocity, velocity, Ends};
 pub use error::ConditionError;

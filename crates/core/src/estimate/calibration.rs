@@ -87,6 +87,14 @@ pub enum CalibrationError {
     /// A cluster of the trial does not match the static trial's.
     #[error("{0}")]
     ClusterMismatch(Box<ClusterMismatch>),
+    /// A tolerance of [`CalibrationOptions`] is negative or not finite.
+    #[error("the cluster tolerance ({what}) must be a length ≥ 0, not {value_m} m")]
+    BadTolerance {
+        /// Which tolerance: `distance change` or `marker residual`.
+        what: &'static str,
+        /// The value given (m).
+        value_m: f64,
+    },
     /// The trial cannot hold the reconstructed landmark's trajectory.
     #[error("{source_name}: cannot add landmark {name}: {error}")]
     LandmarkNotAdded {
@@ -279,6 +287,14 @@ impl StaticCalibration {
         trial: &mut Trial,
         opts: &CalibrationOptions,
     ) -> Result<Reconstruction, CalibrationError> {
+        for (what, v) in [
+            ("distance change", opts.max_distance_change_m),
+            ("marker residual", opts.max_marker_residual_m),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(CalibrationError::BadTolerance { what, value_m: v });
+            }
+        }
         let src = name_of(trial);
         let mut report = Reconstruction::default();
         let n = trial.n_frames();

@@ -61,8 +61,8 @@ pub enum SkinError {
         /// Why.
         reason: String,
     },
-    /// The amplitude is negative or not finite.
-    #[error("amplitude must be a finite length ≥ 0 m, not {0}")]
+    /// The amplitude is negative, not finite, or above [`super::sensitivity::MAX_AMPLITUDE_M`].
+    #[error("amplitude must be a length from 0 to 1 m (a skin slip), not {0} m")]
     BadAmplitude(f64),
     /// The frequency is not positive, or too high for the trial's point rate.
     #[error("frequency must be positive and below half the point rate ({rate_hz} Hz / 2), not {frequency_hz} Hz")]

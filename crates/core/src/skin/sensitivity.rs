@@ -55,6 +55,11 @@ pub const FD_STEP_M: f64 = 1e-6;
 /// One centimetre, in metres: the unit slip of `deg_per_cm`.
 const CM: f64 = 0.01;
 
+/// Largest slip amplitude (m) [`analyse`] accepts: 1 m. Skin slips are centimetres; far larger
+/// amplitudes describe no skin and, towards the limits of double precision, would overflow the
+/// displaced positions.
+pub const MAX_AMPLITUDE_M: f64 = 1.0;
+
 /// Options of [`analyse`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct SkinOptions {
@@ -304,7 +309,7 @@ pub fn analyse(
         });
     }
     let a = opts.amplitude_m;
-    if !(a.is_finite() && a >= 0.0) {
+    if !(a.is_finite() && (0.0..=MAX_AMPLITUDE_M).contains(&a)) {
         return Err(SkinError::BadAmplitude(a));
     }
     let f = opts
