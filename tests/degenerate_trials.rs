@@ -8,7 +8,8 @@
 //! - `fit --static` (a model with landmarks, the trial as its own static trial — or the other
 //!   way round),
 //! - `skin --rank`,
-//! - `export --to all` and `report --skin` on the first output folder that a fit made.
+//! - `export --to all` and `report --skin` on the first output folder that a fit made;
+//! - `inspect --json`, and `convert` to C3D, TRC and CSV.
 //!
 //! A run passes when it exits 0 and every file it wrote is free of NaN and infinities (text
 //! files scanned token by token, JSON parsed, `fit.c3d` read back float by float), or exits 1
@@ -539,6 +540,7 @@ fn json_nulls(v: &serde_json::Value, path: &str, out: &mut Vec<String>) {
         "segment",
         "length_m",
         "note",
+        "analog",
     ];
     match v {
         serde_json::Value::Null => {
@@ -734,13 +736,26 @@ fn outputs_non_finite(dir: &Path, input: Option<&Path>) -> Option<String> {
 }
 
 fn judge(
-    (code, _stdout, stderr, took): &(Option<i32>, String, String, Duration),
+    (code, stdout, stderr, took): &(Option<i32>, String, String, Duration),
     out_dir: Option<&Path>,
     input: Option<&Path>,
     names: &[String],
 ) -> Outcome {
     if stderr.contains("panicked") || *code == Some(101) {
         return Outcome::Bad(format!("panic: {stderr}"));
+    }
+    // A JSON answer on standard output (inspect --json) must be whole and finite too.
+    if *code == Some(0) && stdout.trim_start().starts_with('{') {
+        match serde_json::from_str::<serde_json::Value>(stdout) {
+            Ok(v) => {
+                let mut nulls = Vec::new();
+                json_nulls(&v, "", &mut nulls);
+                if !nulls.is_empty() {
+                    return Outcome::Bad(format!("stdout JSON: null numbers at {nulls:?}"));
+                }
+            }
+            Err(e) => return Outcome::Bad(format!("stdout is not JSON: {e}")),
+        }
     }
     match code {
         Some(0) => match out_dir.and_then(|d| outputs_non_finite(d, input)) {
@@ -877,6 +892,25 @@ fn run_case(case: &Case, dir: &Path, landmarks: &Path, tally: &Tally) {
         ],
         Some(out("skin")),
     );
+    // Reading alone: inspect, and convert to each format (checked like any output).
+    record(
+        "inspect",
+        vec!["inspect".into(), s(&case.trial), "--json".into()],
+        None,
+    );
+    for ext in ["c3d", "trc", "csv"] {
+        let converted = out(&format!("convert-{ext}"));
+        std::fs::create_dir_all(&converted).unwrap();
+        record(
+            "convert",
+            vec![
+                "convert".into(),
+                s(&case.trial),
+                s(&converted.join(format!("converted.{ext}"))),
+            ],
+            Some(converted.clone()),
+        );
+    }
     // Export and report work on an output folder: the first that a fit made, else the triad
     // fit's (which then does not exist: a named error).
     let folder = fitted.unwrap_or_else(|| out("triad"));
@@ -1037,7 +1071,7 @@ fn every_command_on_every_degenerate_trial_ends_in_a_named_error_or_finite_outpu
     let runs = tally.runs.load(Ordering::Relaxed);
     let panics = bad.iter().filter(|b| b.contains(": panic:")).count();
     common::need::tell(&format!(
-        "degenerate trials: {} trials ({} generated, {corpus_cases} corrupted corpus) × 6 commands = {runs} runs: \
+        "degenerate trials: {} trials ({} generated, {corpus_cases} corrupted corpus) × 10 commands = {runs} runs: \
          {} finished with NaN-free outputs, {} with a named error, {} bad ({panics} panics)",
         cases.len(),
         cases.len() - corpus_cases,

@@ -66,6 +66,7 @@ impl Plan {
         if n_markers > 65535 {
             return Err(format!("{n_markers} markers (C3D holds at most 65535)"));
         }
+        beyond_float_range(trial)?;
         let (n_analog, spf) = match &trial.analog {
             Some(a) if !a.channels.is_empty() => {
                 let ratio = a.rate_hz / trial.point_rate_hz;
@@ -403,4 +404,44 @@ fn set_trial_range(ps: &mut Parameters, trial: &Trial) {
     let g = ps.group_mut("TRIAL");
     g.set(Parameter::ints("ACTUAL_START_FIELD", halves(first)));
     g.set(Parameter::ints("ACTUAL_END_FIELD", halves(last)));
+}
+
+/// An error naming the first sample that C3D's 32-bit floats cannot hold (it would be written
+/// as an infinity): a marker coordinate in the trial's units, or an analog value.
+fn beyond_float_range(trial: &Trial) -> Result<(), String> {
+    let from_m = 1.0 / trial.units.to_metres();
+    let too_big = |v: f64| v.is_finite() && v.abs() > f64::from(f32::MAX);
+    let n = trial.markers.n_markers().max(1);
+    let far = trial
+        .markers
+        .raw_metres()
+        .iter()
+        .enumerate()
+        .find_map(|(i, p)| {
+            p.iter()
+                .map(|v| v * from_m)
+                .find(|v| too_big(*v))
+                .map(|v| (i, v))
+        });
+    if let Some((i, v)) = far {
+        let label = trial
+            .markers
+            .labels()
+            .get(i % n)
+            .map_or("?", |s| s.as_str());
+        return Err(format!(
+            "marker {label} in frame {} is at {v:e} {}, beyond the range of C3D's 32-bit floats",
+            u64::from(trial.first_frame) + (i / n) as u64,
+            trial.units
+        ));
+    }
+    for c in trial.analog.iter().flat_map(|a| &a.channels) {
+        if let Some(v) = c.values.iter().find(|v| too_big(**v)) {
+            return Err(format!(
+                "analog channel {:?} holds {v:e}, beyond the range of C3D's 32-bit floats",
+                c.label
+            ));
+        }
+    }
+    Ok(())
 }
