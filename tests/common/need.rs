@@ -71,9 +71,20 @@ fn say_skipped(what: String, missing: &str) {
 /// Writes `line` (and a line break) straight to standard error, where the test harness does
 /// not capture it: for a skip, or a suite's count that belongs in every log.
 pub fn tell(line: &str) {
-    let _ = std::io::stderr()
-        .lock()
-        .write_all(format!("{line}\n").as_bytes());
+    // One test at a time, the harness has printed `test NAME ... ` without a line break: start
+    // a line of our own.
+    let args: Vec<String> = std::env::args().collect();
+    let serial = std::env::var("RUST_TEST_THREADS").is_ok_and(|v| v.trim() == "1")
+        || args.iter().any(|a| a == "--test-threads=1")
+        || args
+            .windows(2)
+            .any(|w| w[0] == "--test-threads" && w[1] == "1");
+    let text = if serial {
+        format!("\n{line}\n")
+    } else {
+        format!("{line}\n")
+    };
+    let _ = std::io::stderr().lock().write_all(text.as_bytes());
 }
 
 /// The data root when it is a folder; otherwise skips (see [`skip`]) and returns `None`.
