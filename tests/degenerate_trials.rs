@@ -684,7 +684,7 @@ fn c3d_non_finite(path: &Path, input: Option<&Path>) -> Option<String> {
                 let was = original
                     .as_ref()
                     .and_then(|o| o.channels.get(c)?.values.get(i).copied());
-                if !was.is_some_and(|w| !w.is_finite()) {
+                if was.is_none_or(f64::is_finite) {
                     return Some(format!(
                         "analog {} sample {i} is {v} where the input has {was:?}",
                         ch.label

@@ -155,22 +155,33 @@ pub fn chromium() -> Option<PathBuf> {
 /// A Python interpreter that imports `opensim` (`LINKFIT_PYTHON`, else `python3`); otherwise
 /// skips and returns `None`.
 pub fn python_with_opensim() -> Option<PathBuf> {
+    python_with("opensim", "opensim", None)
+}
+
+/// A Python interpreter (`LINKFIT_PYTHON`, else `python3`) that imports `module` (installed by
+/// `pip install <pip>`); otherwise skips the running test, or its `part` when given, and
+/// returns `None`.
+pub fn python_with(module: &str, pip: &str, part: Option<&str>) -> Option<PathBuf> {
     let python = std::env::var_os("LINKFIT_PYTHON")
         .filter(|p| !p.is_empty())
         .map_or_else(|| PathBuf::from("python3"), PathBuf::from);
     let ok = std::process::Command::new(&python)
-        .args(["-c", "import opensim"])
+        .args(["-c", &format!("import {module}")])
+        .current_dir(std::env::temp_dir())
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())
         .status()
         .is_ok_and(|s| s.success());
     if ok {
-        Some(python)
-    } else {
-        skip(&format!(
-            "needs Python's opensim package, not importable by {} (pip install opensim)",
-            python.display()
-        ));
-        None
+        return Some(python);
     }
+    let missing = format!(
+        "needs Python's {module} package, not importable by {} (pip install {pip})",
+        python.display()
+    );
+    match part {
+        Some(part) => skip_part(part, &missing),
+        None => skip(&missing),
+    }
+    None
 }
