@@ -35,7 +35,10 @@ fn synthetic(n_frames: usize) -> Trial {
             }
         }
     }
-    Trial::from_markers(Markers::from_raw_metres(labels, n_frames, xyz), 200.0)
+    Trial::from_markers(
+        Markers::from_raw_metres(labels, n_frames, xyz).unwrap(),
+        200.0,
+    )
 }
 
 fn time(label: &str, mb: f64, runs: usize, mut f: impl FnMut()) {

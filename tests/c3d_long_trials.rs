@@ -3,13 +3,14 @@
 //! 16-bit words each), C3Dserver in POINT:LONG_FRAMES. The files here are built byte by byte
 //! by this test (its own header and parameter encoder, not linkfit's writer), the way those
 //! programs write them, with known values in every frame: linkfit reads all 200,000 frames,
-//! equal to the values written, and so does py-c3d (the `c3d` package on PyPI, run when
-//! installed; the test says so and skips that part without it, and fails under
-//! `LINKFIT_REQUIRE_ALL=1`). Disagreeing counts are read as the data section allows, with a
+//! equal to the values written, and so does py-c3d (the `c3d` package on PyPI, run by
+//! `LINKFIT_PYTHON` when it imports it; the test says so and skips that part without it, and
+//! fails under `LINKFIT_REQUIRE_ALL=1`). Disagreeing counts are read as the data section allows, with a
 //! warning naming both numbers (in `inspect`, `fit` and `summary.json`); linkfit's own writer
 //! stores a long trial so that py-c3d reads it whole too.
 
-use std::io::Write as _;
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -21,15 +22,6 @@ fn temp_dir(name: &str) -> PathBuf {
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
-}
-
-/// Says, past the test harness's capture, that a part of a test did not run; fails instead
-/// under `LINKFIT_REQUIRE_ALL=1`.
-fn skip(what: &str) {
-    if std::env::var_os("LINKFIT_REQUIRE_ALL").is_some_and(|v| v == "1") {
-        panic!("LINKFIT_REQUIRE_ALL=1 but {what}");
-    }
-    let _ = writeln!(std::io::stderr(), "skipped: {what}");
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -316,18 +308,9 @@ fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
 // ---------------------------------------------------------------------------------------------
 // py-c3d, the independent reader.
 
-fn py_c3d_available() -> bool {
-    Command::new("python3")
-        .args(["-c", "import c3d"])
-        .current_dir(std::env::temp_dir())
-        .output()
-        .map(|o| o.status.success())
-        .unwrap_or(false)
-}
-
 /// What py-c3d reads in `path`: its frame count, the frames it yields, and how many samples
 /// differ from the values written (its own copy of `stored`, in the file's stored units).
-fn py_c3d(path: &Path, storage: Storage) -> serde_json::Value {
+fn py_c3d(python: &Path, path: &Path, storage: Storage) -> serde_json::Value {
     let script = r#"
 import json, sys, warnings
 import c3d
@@ -366,7 +349,7 @@ print(json.dumps({"frame_count": count, "frames": frames, "first": first, "last"
         Storage::Float => "float",
         Storage::Int => "int",
     };
-    let out = Command::new("python3")
+    let out = Command::new(python)
         .arg("-c")
         .arg(script)
         .arg(path)
@@ -384,11 +367,10 @@ print(json.dumps({"frame_count": count, "frames": frames, "first": first, "last"
 }
 
 fn assert_py_c3d_reads_all(path: &Path, storage: Storage) {
-    if !py_c3d_available() {
-        skip("py-c3d (Python's `c3d` package) is not installed: pip install c3d");
+    let Some(python) = common::need::python_with("c3d", "c3d", Some("the py-c3d check")) else {
         return;
-    }
-    let v = py_c3d(path, storage);
+    };
+    let v = py_c3d(&python, path, storage);
     assert_eq!(
         v["frame_count"],
         FRAMES,

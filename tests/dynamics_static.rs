@@ -13,6 +13,8 @@
 //! - A real standing trial with its mass (BTKData `FunctionalStatic.c3d`, Vicon, 60 kg in
 //!   `PROCESSING:Bodymass`): its two plates weigh the subject.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 
 use linkfit::dynamics::{
@@ -224,19 +226,7 @@ fn a_hand_computed_two_segment_pendulum() {
 }
 
 fn data(rel: &str) -> Option<PathBuf> {
-    let base = std::env::var_os("LINKFIT_DATA")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data"));
-    let p = base.join(rel);
-    if p.exists() {
-        return Some(p);
-    }
-    let msg = format!("skipping: {} absent (set LINKFIT_DATA)", p.display());
-    if std::env::var_os("LINKFIT_REQUIRE_ALL").is_some_and(|v| v == "1") {
-        panic!("{msg}, and LINKFIT_REQUIRE_ALL=1");
-    }
-    eprintln!("{msg}");
-    None
+    common::need::data_file(rel)
 }
 
 #[test]

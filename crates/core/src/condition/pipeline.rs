@@ -344,7 +344,7 @@ mod tests {
     /// A trial with gaps of every kind, samples at (0, 0, 0), a marker never present.
     fn gappy(n_frames: usize) -> Trial {
         let labels = (0..5).map(|i| format!("M{i}")).collect();
-        let mut m = Markers::new(labels, n_frames);
+        let mut m = Markers::new(labels, n_frames).unwrap();
         let mut state = 7u64;
         for f in 0..n_frames {
             for k in 0..4 {

@@ -87,6 +87,24 @@ pub enum CalibrationError {
     /// A cluster of the trial does not match the static trial's.
     #[error("{0}")]
     ClusterMismatch(Box<ClusterMismatch>),
+    /// A tolerance of [`CalibrationOptions`] is negative or not finite.
+    #[error("the cluster tolerance ({what}) must be a length ≥ 0, not {value_m} m")]
+    BadTolerance {
+        /// Which tolerance: `distance change` or `marker residual`.
+        what: &'static str,
+        /// The value given (m).
+        value_m: f64,
+    },
+    /// The trial cannot hold the reconstructed landmark's trajectory.
+    #[error("{source_name}: cannot add landmark {name}: {error}")]
+    LandmarkNotAdded {
+        /// The trial.
+        source_name: String,
+        /// The landmark.
+        name: String,
+        /// Why.
+        error: linkfit_data::trial::MarkersError,
+    },
 }
 
 /// A trial's cluster whose inter-marker distances differ from the static trial's.
@@ -269,6 +287,14 @@ impl StaticCalibration {
         trial: &mut Trial,
         opts: &CalibrationOptions,
     ) -> Result<Reconstruction, CalibrationError> {
+        for (what, v) in [
+            ("distance change", opts.max_distance_change_m),
+            ("marker residual", opts.max_marker_residual_m),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(CalibrationError::BadTolerance { what, value_m: v });
+            }
+        }
         let src = name_of(trial);
         let mut report = Reconstruction::default();
         let n = trial.n_frames();
@@ -362,7 +388,14 @@ impl StaticCalibration {
                             trial.markers.set(t, i, *s);
                         }
                     }
-                    None => trial.markers.push_marker(name.clone(), &samples),
+                    None => trial
+                        .markers
+                        .push_marker(name.clone(), &samples)
+                        .map_err(|error| CalibrationError::LandmarkNotAdded {
+                            source_name: src.clone(),
+                            name: name.clone(),
+                            error,
+                        })?,
                 }
                 report.landmarks.push(ReconstructedLandmark {
                     name: name.clone(),

@@ -1080,7 +1080,9 @@ pub fn simulate_standing(opts: &StandingOptions) -> Result<StandingSimulation, S
                 .collect::<Vec<_>>()
         })
         .collect();
-    let mut trial = Trial::from_markers(Markers::from_raw_metres(labels, n, xyz), opts.rate_hz);
+    let marker_set = Markers::from_raw_metres(labels, n, xyz)
+        .map_err(|e| SimError::InvalidOption(format!("{n} frames: {e}")))?;
+    let mut trial = Trial::from_markers(marker_set, opts.rate_hz);
     trial.source = "simulated standing paper-lower-body".into();
 
     // Inertial parameters of both legs (the right leg's, mirrored for the left).

@@ -230,7 +230,8 @@ fn decode(
     let data = &bytes[data_start.min(bytes.len())..];
     let xyz = decode_points(data, &layout, n_frames, scale, to_m);
     // Every decoded sample is finite or the all-NaN missing sentinel: no checking pass.
-    let markers = Markers::from_raw_metres_finite(labels, n_frames, xyz);
+    let markers = Markers::from_raw_metres_finite(labels, n_frames, xyz)
+        .map_err(|e| Error::malformed(name, format!("POINT data: {e}")))?;
 
     let analog = if n_analog > 0 {
         Some(decode_analog(data, &layout, n_frames, &params, point_rate))
