@@ -15,6 +15,9 @@
 
 use std::time::Instant;
 
+#[path = "../tests/common/need.rs"]
+mod need;
+
 use linkfit::estimate::Pose;
 use linkfit::solver::{
     solve_frames, Chain, ChainLink, ChainMarker, JointType, Observations, SolverOptions,
@@ -277,7 +280,7 @@ fn gait2354() {
     use linkfit::estimate::{fit, FitOptions};
     use linkfit::solver::{solve_global, GlobalOptions};
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let dir = root.join("../shared/data/opensim-models/Pipelines/Gait2354_Simbody");
+    let dir = need::data_root().join("opensim-models/Pipelines/Gait2354_Simbody");
     if !dir.exists() {
         println!("Gait2354: {} absent, skipped", dir.display());
         return;

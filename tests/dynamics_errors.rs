@@ -4,6 +4,8 @@
 //! but no mass, ground-reaction times that do not cover the trial, a mass the plates disagree
 //! with, a segment without inertial parameters, a `--plate` that names nothing.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -177,19 +179,7 @@ fn a_mass_the_plates_disagree_with_is_a_warning_with_both_figures() {
 }
 
 fn gait2354() -> Option<PathBuf> {
-    let base = std::env::var_os("LINKFIT_DATA")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data"));
-    let p = base.join("opensim-models/Pipelines/Gait2354_Simbody");
-    if p.exists() {
-        return Some(p);
-    }
-    let msg = format!("skipping: {} absent (set LINKFIT_DATA)", p.display());
-    if std::env::var_os("LINKFIT_REQUIRE_ALL").is_some_and(|v| v == "1") {
-        panic!("{msg}, and LINKFIT_REQUIRE_ALL=1");
-    }
-    eprintln!("{msg}");
-    None
+    common::need::data_file("opensim-models/Pipelines/Gait2354_Simbody")
 }
 
 #[test]

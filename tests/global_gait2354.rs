@@ -12,6 +12,8 @@
 //!   by running OpenSim's IK tool (Python's `opensim` package; that part skips visibly
 //!   without it, and fails under `LINKFIT_REQUIRE_ALL=1`).
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -19,18 +21,8 @@ use linkfit::estimate::Sequence;
 use linkfit::pipeline::{run, FitRequest, SolverChoice};
 
 fn folder() -> Option<PathBuf> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/data/opensim-models/Pipelines/Gait2354_Simbody");
-    if p.exists() {
-        return Some(p);
-    }
-    assert!(
-        std::env::var_os("LINKFIT_REQUIRE_ALL").is_none(),
-        "{} is absent",
-        p.display()
-    );
-    eprintln!("global_gait2354: skipping: {} is absent", p.display());
-    None
+    common::need::data_file("opensim-models/Pipelines/Gait2354_Simbody/subject01_walk1.trc")
+        .and_then(|p| p.parent().map(PathBuf::from))
 }
 
 /// OpenSim's IK table: column names and rows.
@@ -85,19 +77,6 @@ fn agreement(ours: &[f64], theirs: &[f64]) -> Agreement {
         r: cov / (va * vb).sqrt(),
         range: (lo, hi),
     }
-}
-
-fn python() -> String {
-    std::env::var("LINKFIT_PYTHON").unwrap_or_else(|_| "python3".into())
-}
-
-fn opensim_available() -> bool {
-    Command::new(python())
-        .args(["-c", "import opensim"])
-        .current_dir(std::env::temp_dir())
-        .output()
-        .map(|o| o.status.success())
-        .unwrap_or(false)
 }
 
 #[test]
@@ -265,22 +244,21 @@ fn gait2354_walk_global_solver_beside_opensim() {
         .collect();
     let ours_mean = ours.iter().map(|(_, r)| r).sum::<f64>() / ours.len() as f64;
     assert!(ours.iter().all(|(_, r)| *r < 0.02), "{ours:?}");
-    if !opensim_available() {
-        assert!(
-            std::env::var_os("LINKFIT_REQUIRE_ALL").is_none(),
-            "Python's opensim package is not installed"
-        );
-        eprintln!("global_gait2354: skipping the marker comparison with OpenSim: Python's opensim package is not installed (pip install opensim; LINKFIT_PYTHON names the interpreter)");
-        println!(
-            "Gait2354: linkfit global marker RMS, mean over the leg's markers {:.1} mm",
-            ours_mean * 1e3
-        );
+    println!(
+        "Gait2354: linkfit global marker RMS, mean over the leg's markers {:.1} mm",
+        ours_mean * 1e3
+    );
+    let Some(python) = common::need::python_with(
+        "opensim",
+        "opensim",
+        Some("the marker comparison with OpenSim's IK"),
+    ) else {
         return;
-    }
+    };
     let work = std::env::temp_dir().join(format!("linkfit-gait2354-ik-{}", std::process::id()));
     let out = work.join("ik.json");
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/opensim/gait2354_ik.py");
-    let r = Command::new(python())
+    let r = Command::new(&python)
         .args([
             script.as_os_str(),
             dir.as_os_str(),

@@ -1,6 +1,8 @@
 //! Model files and label maps: loading, every check's error, ordering, round trips, the shipped
 //! examples against the data they are for.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 
 use linkfit::model::{self, labels, FrameMethod, LabelMap, ModelError, Point};
@@ -271,10 +273,6 @@ fn examples() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("examples")
 }
 
-fn data() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data")
-}
-
 /// The marker names of a TRC file's header (its fourth line: `Frame#`, `Time`, then one name
 /// per marker, each followed by two empty columns).
 fn trc_marker_names(path: &Path) -> Vec<String> {
@@ -295,11 +293,11 @@ fn gait2354_example_loads_and_names_only_markers_of_the_walk() {
     let m = model::load_file(&examples().join("models/gait2354-right-leg.toml")).unwrap();
     assert_eq!(m.segments.len(), 4);
     assert_eq!(m.joints.len(), 3);
-    let trc = data().join("opensim-models/Pipelines/Gait2354_Simbody/subject01_walk1.trc");
-    if !trc.exists() {
-        println!("skipping: {} not found", trc.display());
+    let Some(trc) =
+        common::need::data_file("opensim-models/Pipelines/Gait2354_Simbody/subject01_walk1.trc")
+    else {
         return;
-    }
+    };
     let names = trc_marker_names(&trc);
     assert_eq!(names.len(), 41);
     for s in &m.segments {
@@ -362,7 +360,8 @@ fn label_map_errors_and_unknown_targets() {
     // apply: renames, reports what the model lacks and what the map sends nowhere.
     let paper = model::load("paper-right-leg").unwrap();
     let labels_in = ["RASI", "RGT", "XYZ", "R_FLE"];
-    let markers = linkfit::Markers::new(labels_in.iter().map(|s| s.to_string()).collect(), 2);
+    let markers =
+        linkfit::Markers::new(labels_in.iter().map(|s| s.to_string()).collect(), 2).unwrap();
     let mut trial = linkfit::Trial::from_markers(markers, 100.0);
     let map = LabelMap::from_toml_str(
         "[labels]\n\"RASI\" = \"r-ASIS\"\n\"RGT\" = \"GT\"\n\"XYZ\" = \"NOPE\"\n",
@@ -375,7 +374,7 @@ fn label_map_errors_and_unknown_targets() {
     assert_eq!(r.found, ["r-ASIS", "GT", "LE"]);
     assert_eq!(r.missing.len(), 11);
     // Two labels onto one marker: an error naming both.
-    let markers = linkfit::Markers::new(vec!["RGT".into(), "R_FTC".into()], 1);
+    let markers = linkfit::Markers::new(vec!["RGT".into(), "R_FTC".into()], 1).unwrap();
     let mut trial = linkfit::Trial::from_markers(markers, 100.0);
     let e = labels::apply(&mut trial, &paper, Some(&map))
         .unwrap_err()
@@ -413,7 +412,7 @@ fn triad_check_flags_the_paper_pelvis_and_passes_the_others() {
     let cluster = model::load("paper-right-leg-cluster").unwrap();
     assert!(linkfit::estimate::triad_conditions(&cluster, &sim.trial).is_empty());
     // A trial without the pelvis markers: the triad cannot be made, and says why.
-    let markers = linkfit::Markers::new(vec!["GT".into()], 3);
+    let markers = linkfit::Markers::new(vec!["GT".into()], 3).unwrap();
     let empty = linkfit::Trial::from_markers(markers, 100.0);
     let c = linkfit::estimate::triad_conditions(&paper, &empty);
     assert!(c[0]

@@ -6,9 +6,10 @@
 
 mod common;
 
-use common::{data_dir, rotation_angle, table_frames};
+use common::need::data_dir;
+use common::{angles, rotation_angle, table_frames};
 use linkfit::estimate::calibration::LandmarkGap;
-use linkfit::estimate::euler::{EulerAngles, Sequence};
+use linkfit::estimate::euler::Sequence;
 use linkfit::estimate::{
     anatomical_kinematics, calibrate, fit, AnatomyOptions, CalibrationError, CalibrationOptions,
     FitOptions,
@@ -54,7 +55,8 @@ fn without(trial: &Trial, drop: &[&str]) -> Trial {
         .collect();
     let n = trial.n_frames();
     let samples = (0..n).flat_map(|t| keep.iter().map(move |&i| (t, i)).collect::<Vec<_>>());
-    let m = Markers::from_samples(labels, n, samples.map(|(t, i)| trial.markers.get(t, i)));
+    let m =
+        Markers::from_samples(labels, n, samples.map(|(t, i)| trial.markers.get(t, i))).unwrap();
     let mut out = Trial::from_markers(m, trial.point_rate_hz);
     out.source = format!("{} without {}", trial.source, drop.join(", "));
     out
@@ -111,11 +113,12 @@ fn reconstructed_landmarks_are_the_true_ones_and_angles_match_the_table() {
             worst = worst.max(rotation_angle(a, &got.rotation));
         }
         for j in 0..3 {
-            let want = EulerAngles::of(&(e[j].1.transpose() * e[j + 1].1), Sequence::Xyz);
+            let want = angles::xyz(&(e[j].1.transpose() * e[j + 1].1));
             let got = k.joints[j].euler[t].unwrap();
             worst = worst
-                .max((want.psi - got.psi).abs())
-                .max((want.phi - got.phi).abs());
+                .max((want[0] - got.phi).abs())
+                .max((want[1] - got.theta).abs())
+                .max((want[2] - got.psi).abs());
         }
     }
     assert!(worst < 1e-6, "{worst} rad");
@@ -299,7 +302,7 @@ fn calibrated_walk(
 
 #[test]
 fn sample_26_walks_with_static_calibration() {
-    let Some(data) = data_dir("sample_26_walks_with_static_calibration") else {
+    let Some(data) = data_dir() else {
         return;
     };
     let dir = data.join("c3dio/tests/c3d_org_samples/sample_26");
@@ -357,7 +360,7 @@ fn sample_26_walks_with_static_calibration() {
 
 #[test]
 fn innovative_sports_training_pair_with_static_calibration() {
-    let Some(data) = data_dir("innovative_sports_training_pair") else {
+    let Some(data) = data_dir() else {
         return;
     };
     let dir = data.join("c3dio/tests/c3d_org_samples/sample_00/Innovative Sports Training");

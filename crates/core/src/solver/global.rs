@@ -28,6 +28,7 @@ use crate::estimate::fit::{compute_vmarkers, Fit, JointFit, SegmentFit, Warning}
 use crate::estimate::frames::{
     kabsch, ClusterReference, MissingReason, PointIdx, Pose, SegmentFrames,
 };
+use crate::estimate::rotation::nearest_rotation;
 use crate::estimate::vmarkers::{vmarker, ErrorStats};
 use linkfit_data::model::{AxisSource, Model, Point};
 use linkfit_data::trial::Trial;
@@ -253,21 +254,6 @@ fn mean_direction(
     (k > 0 && sum.norm() > 0.0).then(|| sum / k as f64)
 }
 
-/// The rotation nearest to `m` (SVD, det +1).
-fn nearest_rotation(m: &Matrix3<f64>) -> Matrix3<f64> {
-    let svd = m.svd(true, true);
-    match (svd.u, svd.v_t) {
-        (Some(u), Some(vt)) => {
-            let mut d = Matrix3::identity();
-            if (u * vt).determinant() < 0.0 {
-                d[(2, 2)] = -1.0;
-            }
-            u * d * vt
-        }
-        _ => Matrix3::identity(),
-    }
-}
-
 /// Where the global solver takes each marker's position in its link from.
 #[derive(Debug, Clone, Copy)]
 pub enum MarkerPositions<'a> {
@@ -347,7 +333,10 @@ pub fn solve_global_with(
         let sol = &chain_fit.joints[ji].solution;
         let q = relative(ji);
         let m: Matrix3<f64> = q.iter().sum();
-        let q_ref = nearest_rotation(&m);
+        // The mean relative posture (the reference posture of the rigid start); relative
+        // postures that cancel out have none, and the first one stands in.
+        let q_ref = nearest_rotation(&m)
+            .unwrap_or_else(|_| q.first().copied().unwrap_or_else(Matrix3::identity));
         let unsolvable = |msg: String| GlobalError::UnsolvableJoint {
             source_name: src.clone(),
             joint: j.name.clone(),

@@ -45,13 +45,17 @@ pub fn trial_with_fit(trial: &Trial, fit: &Fit) -> Result<Trial, String> {
     let mut out = trial.clone();
     for j in &fit.joints {
         let label = unique_label(&out, &j.name);
-        out.markers.push_marker(label, &j.centres);
+        out.markers
+            .push_marker(label, &j.centres)
+            .map_err(|e| e.to_string())?;
     }
     for v in &fit.vmarkers {
         let link = &fit.segments[v.segment].link;
         let samples: Vec<_> = (0..fit.n_frames).map(|t| v.position(link, t)).collect();
         let label = unique_label(&out, &vmarker_label(&v.label));
-        out.markers.push_marker(label, &samples);
+        out.markers
+            .push_marker(label, &samples)
+            .map_err(|e| e.to_string())?;
     }
     Ok(out)
 }
@@ -95,7 +99,7 @@ pub fn pig_names(kind: JointKind, side: Side) -> (String, String) {
 
 /// Appends the joint moments and powers of `d` to `out` as points (see the module
 /// documentation). Joints without a kind are skipped.
-pub fn add_dynamics_points(out: &mut Trial, d: &Dynamics) {
+pub fn add_dynamics_points(out: &mut Trial, d: &Dynamics) -> Result<(), String> {
     let per_kg = 1.0 / d.body_mass_kg;
     // The writer scales points from metres to the file's unit: a moment in N·m/kg becomes
     // N·(unit)/kg; a power is pre-divided so that it arrives in W/kg.
@@ -114,10 +118,15 @@ pub fn add_dynamics_points(out: &mut Trial, d: &Dynamics) {
             .map(|p| p.map(|p| nalgebra::Vector3::new(0.0, 0.0, p * per_kg * power_scale)))
             .collect();
         let label = unique_label(out, &m_name);
-        out.markers.push_marker(label, &moment);
+        out.markers
+            .push_marker(label, &moment)
+            .map_err(|e| e.to_string())?;
         let label = unique_label(out, &p_name);
-        out.markers.push_marker(label, &power);
+        out.markers
+            .push_marker(label, &power)
+            .map_err(|e| e.to_string())?;
     }
+    Ok(())
 }
 
 /// [`write`], with the joint moments and powers of `dynamics` added when given.
@@ -131,7 +140,7 @@ pub fn write_with_dynamics(
     let mut out =
         trial_with_fit(trial, fit).map_err(|m| Error::new(path, ErrorKind::Unwritable(m)))?;
     if let Some(d) = dynamics {
-        add_dynamics_points(&mut out, d);
+        add_dynamics_points(&mut out, d).map_err(|m| Error::new(path, ErrorKind::Unwritable(m)))?;
     }
     linkfit_io::c3d::write_with_parameters(path, &out, parameters)
 }

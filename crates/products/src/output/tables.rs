@@ -6,7 +6,7 @@ use std::path::Path;
 use nalgebra::Vector3;
 
 use linkfit_core::estimate::{EulerAngles, Fit, SegmentFrames, Sequence};
-use linkfit_data::trial::{LengthUnit, Markers, Trial};
+use linkfit_data::trial::{LengthUnit, Markers, MarkersError, Trial};
 use linkfit_io::number::{push_fixed, push_u64};
 use linkfit_io::trc::{self, Layout};
 use linkfit_io::Error;
@@ -155,13 +155,17 @@ fn layout<'a>(fit: &Fit, file_name: &'a str, labels: &'a [String]) -> Layout<'a>
     }
 }
 
-fn trial_of(fit: &Fit, labels: Vec<String>, samples: Vec<Option<Vector3<f64>>>) -> Trial {
-    let markers = Markers::from_samples(labels, fit.n_frames, samples);
+fn trial_of(
+    fit: &Fit,
+    labels: Vec<String>,
+    samples: Vec<Option<Vector3<f64>>>,
+) -> Result<Trial, MarkersError> {
+    let markers = Markers::from_samples(labels, fit.n_frames, samples)?;
     let mut t = Trial::from_markers(markers, fit.point_rate_hz);
     t.first_frame = fit.first_frame;
     t.units = LengthUnit::Mm;
     t.source = format!("linkfit fit of {}", fit.source);
-    t
+    Ok(t)
 }
 
 fn set(slot: &mut [f64; 3], p: Option<Vector3<f64>>) {
@@ -176,7 +180,7 @@ pub fn write_joint_centres_trc(path: &Path, fit: &Fit) -> Result<(), Error> {
     let layout = layout(fit, &name, &labels);
     trc::write_frames(path, &layout, |t, row| {
         for (slot, j) in row.iter_mut().zip(&fit.joints) {
-            set(slot, j.centres[t]);
+            set(slot, j.centres.get(t).copied().flatten());
         }
     })
 }
@@ -201,18 +205,23 @@ fn file_name(path: &Path) -> String {
 }
 
 /// The joint-centre trajectories as a trial (labels = joint names; positions m, global;
-/// written in mm).
-pub fn joint_centre_trial(fit: &Fit) -> Trial {
+/// written in mm). [`MarkersError`] when `fit`'s joint trajectories do not all have
+/// `fit.n_frames` samples.
+pub fn joint_centre_trial(fit: &Fit) -> Result<Trial, MarkersError> {
     let labels = fit.joints.iter().map(|j| j.name.clone()).collect();
     let samples = (0..fit.n_frames)
-        .flat_map(|t| fit.joints.iter().map(move |j| j.centres[t]))
+        .flat_map(|t| {
+            fit.joints
+                .iter()
+                .map(move |j| j.centres.get(t).copied().flatten())
+        })
         .collect();
     trial_of(fit, labels, samples)
 }
 
 /// The v-marker trajectories as a trial (labels = marker labels; positions m, global;
-/// written in mm).
-pub fn vmarker_trial(fit: &Fit) -> Trial {
+/// written in mm). [`MarkersError`] when a v-marker's link does not have `fit.n_frames` poses.
+pub fn vmarker_trial(fit: &Fit) -> Result<Trial, MarkersError> {
     let labels = fit.vmarkers.iter().map(|v| v.label.clone()).collect();
     let samples = (0..fit.n_frames)
         .flat_map(|t| {
