@@ -23,7 +23,7 @@ use super::fit::Fit;
 use super::frames::{PointIdx, Pose, SegmentFrames};
 use super::regression::{hip_centre_from_points, pelvis_frame};
 use linkfit_data::model::{
-    AnatomicalFrameDef, AnatomicalPoint, Axis, AxisDef, Model, Point, RegressionMethod, Side,
+    AnatomicalFrameDef, Axis, AxisDef, Model, Point, RegressionMethod, Side,
 };
 use linkfit_data::trial::Trial;
 
@@ -170,9 +170,9 @@ struct Points<'a> {
 
 impl Points<'_> {
     /// The point's trajectory (global, m), or why it cannot have one.
-    fn trajectory(&self, p: &AnatomicalPoint) -> Result<Vec<Option<Vector3<f64>>>, String> {
+    fn trajectory(&self, p: &Point) -> Result<Vec<Option<Vector3<f64>>>, String> {
         match p {
-            AnatomicalPoint::Joint(j) => {
+            Point::Joint(j) => {
                 let ji = self
                     .model
                     .joint_index(j)
@@ -187,8 +187,7 @@ impl Points<'_> {
                 }
                 Ok(self.fit.joints[ji].centres.clone())
             }
-            AnatomicalPoint::Marker(m) => self.marker_trajectory(&Point::Marker(m.clone())),
-            AnatomicalPoint::Mid(ms) => self.marker_trajectory(&Point::Mid(ms.clone())),
+            Point::Marker(_) | Point::Mid(_) => self.marker_trajectory(p),
         }
     }
 
@@ -205,19 +204,6 @@ impl Points<'_> {
 
     /// The mean of the point in the link frame of segment `s` (m) and the frames used.
     fn local_mean(&self, s: usize, p: &Point) -> Result<(Vector3<f64>, usize), String> {
-        let ap = match p {
-            Point::Marker(m) => AnatomicalPoint::Marker(m.clone()),
-            Point::Mid(ms) => AnatomicalPoint::Mid(ms.clone()),
-            Point::Joint(j) => AnatomicalPoint::Joint(j.clone()),
-        };
-        self.local_mean_of(s, &ap)
-    }
-
-    fn local_mean_of(
-        &self,
-        s: usize,
-        p: &AnatomicalPoint,
-    ) -> Result<(Vector3<f64>, usize), String> {
         let traj = self.trajectory(p)?;
         let link = &self.fit.segments[s].link;
         let mut sum = Vector3::zeros();
@@ -236,7 +222,7 @@ impl Points<'_> {
 }
 
 /// A named point's mean position in a link frame (m), or the error naming it.
-type LocalPoint<'a> = dyn Fn(&str, &AnatomicalPoint) -> Result<Vector3<f64>, AnatomyError> + 'a;
+type LocalPoint<'a> = dyn Fn(&str, &Point) -> Result<Vector3<f64>, AnatomyError> + 'a;
 
 /// The anatomical frame of a definition from mean local points (m, link frame).
 fn build_frame(
@@ -281,7 +267,7 @@ fn build_frame(
     }
     let e2 = w.normalize();
     let (a1, a2) = (def.first.axis, def.second.axis);
-    let a3 = [Axis::X, Axis::Y, Axis::Z]
+    let a3 = Axis::ALL
         .into_iter()
         .find(|a| *a != a1 && *a != a2)
         .unwrap_or(Axis::X);
@@ -387,8 +373,8 @@ pub fn anatomical_kinematics(
     for (si, (seg, sf)) in model.segments.iter().zip(&fit.segments).enumerate() {
         let transform = match (&seg.anatomical, anatomical) {
             (Some(def), true) => {
-                let local = |role: &str, p: &AnatomicalPoint| {
-                    points.local_mean_of(si, p).map(|(v, _)| v).map_err(|why| {
+                let local = |role: &str, p: &Point| {
+                    points.local_mean(si, p).map(|(v, _)| v).map_err(|why| {
                         AnatomyError::PointUnavailable {
                             source_name: src.clone(),
                             segment: seg.name.clone(),

@@ -48,6 +48,9 @@ use super::frame::{FrameDef, LocalFrame, LocalFrameKind};
 use crate::estimate::euler::{EulerAngles, Sequence};
 use linkfit_data::trial::Trial;
 
+/// An axis of the segment's local frame: the direction of a slip (the model's axis type).
+pub use linkfit_data::model::Axis;
+
 /// Central-difference step (m) of the linearised sensitivity: 1 µm (see the module
 /// documentation).
 pub const FD_STEP_M: f64 = 1e-6;
@@ -92,37 +95,6 @@ pub fn default_frequency_hz(n_frames: usize, rate_hz: f64) -> f64 {
         f.min(rate_hz / 20.0)
     } else {
         f
-    }
-}
-
-/// An axis of the segment's local frame.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Axis {
-    /// x (anterior in the anatomical frame).
-    X,
-    /// y (proximal, along the segment, in the anatomical frame).
-    Y,
-    /// z (to the right in the anatomical frame).
-    Z,
-}
-
-impl Axis {
-    /// x, y, z.
-    pub const ALL: [Axis; 3] = [Axis::X, Axis::Y, Axis::Z];
-
-    /// 0, 1, 2: the column of the posture matrix.
-    pub fn index(self) -> usize {
-        match self {
-            Axis::X => 0,
-            Axis::Y => 1,
-            Axis::Z => 2,
-        }
-    }
-
-    /// `x`, `y` or `z`.
-    pub fn as_str(self) -> &'static str {
-        ["x", "y", "z"][self.index()]
     }
 }
 

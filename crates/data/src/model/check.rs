@@ -14,12 +14,12 @@ use std::path::Path;
 use toml::Spanned;
 
 use super::file::{
-    line_col, parse_anatomical_point, parse_point, parse_triad_point, valid_marker_name,
-    AnatomicalFile, AxisFile, JointFile, ModelFile,
+    line_col, parse_point, parse_point_or_joint, valid_marker_name, AnatomicalFile, AxisFile,
+    JointFile, ModelFile,
 };
 use super::{
-    AnatomicalFrameDef, AnatomicalPoint, Axis, AxisDef, FrameMethod, HipRegression, Joint,
-    JointKind, Model, ModelError, Point, RegressionMethod, Segment, Side,
+    AnatomicalFrameDef, Axis, AxisDef, FrameMethod, HipRegression, Joint, JointKind, Model,
+    ModelError, Point, RegressionMethod, Segment, Side,
 };
 
 /// Builds a [`Model`] from a parsed file, checking everything (see [`crate::model::file`]).
@@ -603,8 +603,8 @@ fn anatomical_frame(
 ) -> Result<AnatomicalFrameDef, String> {
     let s = &segments[seg];
     let point =
-        |what: &str, text: &str| -> Result<AnatomicalPoint, String> {
-            let p = parse_anatomical_point(text).map_err(|m| format!("{what}: {m}"))?;
+        |what: &str, text: &str| -> Result<Point, String> {
+            let p = parse_point_or_joint(text).map_err(|m| format!("{what}: {m}"))?;
             for m in p.markers() {
                 if !s.markers.iter().chain(&s.landmarks).any(|x| x == m) {
                     return Err(format!(
@@ -615,7 +615,7 @@ fn anatomical_frame(
                 ));
                 }
             }
-            if let AnatomicalPoint::Joint(j) = &p {
+            if let Point::Joint(j) = &p {
                 let ok = joints
                     .iter()
                     .any(|x| &x.name == j && (x.parent == seg || x.child == seg));
@@ -647,9 +647,9 @@ fn anatomical_frame(
         };
         let from = point(&format!("{what}.from"), &d.from)?;
         let to = point(&format!("{what}.to"), &d.to)?;
-        let key = |p: &AnatomicalPoint| {
+        let key = |p: &Point| {
             let mut v: Vec<String> = match p {
-                AnatomicalPoint::Joint(j) => vec![format!("joint({j})")],
+                Point::Joint(j) => vec![format!("joint({j})")],
                 _ => p.markers().iter().map(|m| m.to_string()).collect(),
             };
             v.sort();
@@ -705,7 +705,7 @@ fn parse_frame(v: &toml::Value) -> Result<FrameMethod, String> {
                 let s = it
                     .as_str()
                     .ok_or_else(|| format!("triad point {it} is not a string; {EXPECTED}"))?;
-                pts.push(parse_triad_point(s).map_err(|m| format!("triad: {m}"))?);
+                pts.push(parse_point_or_joint(s).map_err(|m| format!("triad: {m}"))?);
             }
             let [a, b, c]: [Point; 3] = pts.try_into().map_err(|_| EXPECTED.to_string())?;
             Ok(FrameMethod::Triad([a, b, c]))

@@ -93,8 +93,8 @@ use serde::Deserialize;
 use toml::Spanned;
 
 use super::{
-    builtin, check, AnatomicalPoint, AxisDef, FrameMethod, JointKind, Model, ModelError, Point,
-    RegressionMethod, Side,
+    builtin, check, AxisDef, FrameMethod, JointKind, Model, ModelError, Point, RegressionMethod,
+    Side,
 };
 
 /// A model file as written, before any check. Spans locate errors.
@@ -287,9 +287,9 @@ pub fn parse_point(s: &str) -> Result<Point, String> {
     }
 }
 
-/// Parses a point of an anatomical frame: a marker or landmark name, `mid(A, B, ...)`, or
-/// `joint(NAME)`.
-pub fn parse_anatomical_point(s: &str) -> Result<AnatomicalPoint, String> {
+/// Parses a point of a triad or an anatomical frame: a marker or landmark name,
+/// `mid(A, B, ...)`, or `joint(NAME)` (where each is allowed is the model check's business).
+pub fn parse_point_or_joint(s: &str) -> Result<Point, String> {
     let t = s.trim();
     if let Some(rest) = t.strip_prefix("joint(") {
         let name = rest
@@ -301,23 +301,9 @@ pub fn parse_anatomical_point(s: &str) -> Result<AnatomicalPoint, String> {
                 "malformed point {s:?}: joint(NAME) needs a joint name"
             ));
         }
-        return Ok(AnatomicalPoint::Joint(name.to_string()));
+        return Ok(Point::Joint(name.to_string()));
     }
-    match parse_point(t)? {
-        Point::Marker(m) => Ok(AnatomicalPoint::Marker(m)),
-        Point::Mid(ms) => Ok(AnatomicalPoint::Mid(ms)),
-        Point::Joint(j) => Ok(AnatomicalPoint::Joint(j)),
-    }
-}
-
-/// Parses a triad point: a marker name, `mid(A, B, ...)`, or `joint(NAME)` (which the model
-/// check allows only for the segment's own proximal joint, when it has a regression).
-pub fn parse_triad_point(s: &str) -> Result<Point, String> {
-    Ok(match parse_anatomical_point(s)? {
-        AnatomicalPoint::Marker(m) => Point::Marker(m),
-        AnatomicalPoint::Mid(ms) => Point::Mid(ms),
-        AnatomicalPoint::Joint(j) => Point::Joint(j),
-    })
+    parse_point(t)
 }
 
 /// `s` as a TOML basic string, quoted and escaped.

@@ -15,21 +15,28 @@ pub use error::ModelError;
 pub use file::{from_toml_str, load, load_file};
 pub use labels::LabelMap;
 
-/// A named point over a trial's markers, as used in triads and joint priors.
+/// A named point of the model: a point of a triad, a joint's prior, a regression's input, or a
+/// point of an anatomical frame definition. Where each form is allowed is the model check's
+/// business ([`check`]): a prior and a regression take markers and midpoints only; a triad may
+/// name `joint(NAME)` only for the segment's own proximal joint when that joint's centre comes
+/// from a regression; an anatomical frame may name its segment's markers and landmarks and the
+/// centres of its own joints.
 #[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
 pub enum Point {
-    /// A marker, by its model name.
+    /// A marker (or landmark), by its model name.
     Marker(String),
-    /// The mean of several markers (`mid(LE, ME)`); present only when all of them are.
+    /// The mean of several markers or landmarks (`mid(LE, ME)`); present only when all of them
+    /// are.
     Mid(Vec<String>),
-    /// The centre of the named joint (`joint(hip)`), in triads only: the segment's own
-    /// proximal joint, whose centre comes from a regression over the parent's markers
-    /// ([`Joint::regression`]), so that it is known before the segment's frame.
+    /// The centre of the named joint (`joint(hip)`): in an anatomical frame, Step 2's centre (or
+    /// the regression's, when the joint says so); in a triad, the segment's own proximal joint,
+    /// whose centre comes from a regression over the parent's markers ([`Joint::regression`]),
+    /// so that it is known before the segment's frame.
     Joint(String),
 }
 
 impl Point {
-    /// The marker names the point is made of (none for a joint centre: see
+    /// The marker (or landmark) names the point is made of (none for a joint centre: see
     /// [`Model::point_markers`]).
     pub fn markers(&self) -> Vec<&str> {
         match self {
@@ -100,53 +107,24 @@ pub struct Segment {
     pub anatomical: Option<AnatomicalFrameDef>,
 }
 
-/// A named point of an anatomical frame definition: a marker or landmark, a midpoint of
-/// several, or a joint centre (Step 2's, or a regression's when the joint says so).
-#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
-pub enum AnatomicalPoint {
-    /// A marker or landmark, by its model name.
-    Marker(String),
-    /// The mean of several markers or landmarks (`mid(LE, ME)`).
-    Mid(Vec<String>),
-    /// The centre of the named joint (`joint(hip)`).
-    Joint(String),
-}
-
-impl AnatomicalPoint {
-    /// The marker or landmark names the point is made of (none for a joint centre).
-    pub fn markers(&self) -> Vec<&str> {
-        match self {
-            AnatomicalPoint::Marker(m) => vec![m.as_str()],
-            AnatomicalPoint::Mid(ms) => ms.iter().map(|s| s.as_str()).collect(),
-            AnatomicalPoint::Joint(_) => Vec::new(),
-        }
-    }
-}
-
-impl std::fmt::Display for AnatomicalPoint {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            AnatomicalPoint::Marker(m) => f.write_str(m),
-            AnatomicalPoint::Mid(ms) => write!(f, "mid({})", ms.join(", ")),
-            AnatomicalPoint::Joint(j) => write!(f, "joint({j})"),
-        }
-    }
-}
-
-/// A local axis of a frame.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+/// A local axis of a frame: of an anatomical frame definition, or the direction of a skin-motion
+/// slip (`linkfit_core::skin`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Axis {
     /// x (anterior in an anatomical frame).
     X,
-    /// y (proximal, along the segment).
+    /// y (proximal, along the segment, in an anatomical frame).
     Y,
-    /// z (to the right).
+    /// z (to the right in an anatomical frame).
     Z,
 }
 
 impl Axis {
-    /// Column index: 0, 1, 2.
+    /// x, y, z.
+    pub const ALL: [Axis; 3] = [Axis::X, Axis::Y, Axis::Z];
+
+    /// 0, 1, 2: the column of the posture matrix.
     pub fn index(self) -> usize {
         match self {
             Axis::X => 0,
@@ -167,9 +145,9 @@ pub struct AxisDef {
     /// Which local axis the direction gives.
     pub axis: Axis,
     /// Tail of the direction.
-    pub from: AnatomicalPoint,
+    pub from: Point,
     /// Head of the direction.
-    pub to: AnatomicalPoint,
+    pub to: Point,
 }
 
 /// A declarative anatomical frame (DESIGN.md, Step 3): an origin, a first axis along
@@ -178,7 +156,7 @@ pub struct AxisDef {
 #[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
 pub struct AnatomicalFrameDef {
     /// Origin of the anatomical frame.
-    pub origin: AnatomicalPoint,
+    pub origin: Point,
     /// The first axis, exactly along its direction.
     pub first: AxisDef,
     /// The second axis, along the part of its direction orthogonal to the first.
