@@ -383,6 +383,15 @@ impl Trial {
         self.markers.n_frames()
     }
 
+    /// The name messages give the trial: its source, or `<in-memory trial>` when it has none.
+    pub fn source_name(&self) -> String {
+        if self.source.is_empty() {
+            "<in-memory trial>".into()
+        } else {
+            self.source.clone()
+        }
+    }
+
     /// Time (s) of frame `i` from the start of the trial (frame 0 is at 0 s).
     pub fn time_s(&self, frame: usize) -> f64 {
         frame as f64 / self.point_rate_hz

@@ -151,14 +151,6 @@ pub struct Kinematics {
     pub regressions: Vec<RegressionReport>,
 }
 
-fn source_name(trial: &Trial) -> String {
-    if trial.source.is_empty() {
-        "<in-memory trial>".into()
-    } else {
-        trial.source.clone()
-    }
-}
-
 /// Evaluates named points per frame, globally (m).
 struct Points<'a> {
     trial: &'a Trial,
@@ -293,7 +285,7 @@ pub fn anatomical_kinematics(
     fit: &Fit,
     opts: &AnatomyOptions,
 ) -> Result<Kinematics, AnatomyError> {
-    let src = source_name(trial);
+    let src = trial.source_name();
     if fit.segments.len() != model.segments.len()
         || fit.joints.len() != model.joints.len()
         || fit.n_frames != trial.n_frames()

@@ -182,21 +182,13 @@ pub struct Reconstruction {
     pub measured: Vec<String>,
 }
 
-fn name_of(trial: &Trial) -> String {
-    if trial.source.is_empty() {
-        "<in-memory trial>".into()
-    } else {
-        trial.source.clone()
-    }
-}
-
 /// Calibrates every segment of `model` that has landmarks on the static trial (labels already
 /// the model's names).
 pub fn calibrate(
     static_trial: &Trial,
     model: &Model,
 ) -> Result<StaticCalibration, CalibrationError> {
-    let src = name_of(static_trial);
+    let src = static_trial.source_name();
     let mut segments = Vec::new();
     for seg in model.segments.iter().filter(|s| !s.landmarks.is_empty()) {
         let mut idx = Vec::new();
@@ -269,7 +261,7 @@ impl StaticCalibration {
         trial: &mut Trial,
         opts: &CalibrationOptions,
     ) -> Result<Reconstruction, CalibrationError> {
-        let src = name_of(trial);
+        let src = trial.source_name();
         let mut report = Reconstruction::default();
         let n = trial.n_frames();
         for cal in &self.segments {

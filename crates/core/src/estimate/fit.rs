@@ -384,14 +384,6 @@ impl Fit {
     }
 }
 
-fn source_name(trial: &Trial) -> String {
-    if trial.source.is_empty() {
-        "<in-memory trial>".into()
-    } else {
-        trial.source.clone()
-    }
-}
-
 /// Step 1 for every segment of the model.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TentativeFrames {
@@ -405,7 +397,7 @@ pub struct TentativeFrames {
 
 fn check_structure(trial: &Trial, model: &Model) -> Result<usize, FitError> {
     let invalid = |msg: String| FitError::InvalidModel {
-        source_name: source_name(trial),
+        source_name: trial.source_name(),
         model: model.name.clone(),
         msg,
     };
@@ -458,7 +450,7 @@ fn resolve_segments(
     }
     if !absent.is_empty() {
         return Err(FitError::MarkersAbsent {
-            source_name: source_name(trial),
+            source_name: trial.source_name(),
             model: model.name.clone(),
             markers: absent,
         });
@@ -486,7 +478,7 @@ fn resolve_segments(
                     ]),
                     FrameMethod::Cluster => {
                         return Err(FitError::InvalidModel {
-                            source_name: source_name(trial),
+                            source_name: trial.source_name(),
                             model: model.name.clone(),
                             msg: format!("segment {} has fewer than 3 markers", s.name),
                         })
@@ -505,7 +497,7 @@ fn resolve_segments(
             FrameChoice::Cluster => {
                 if indices.len() < 3 {
                     return Err(FitError::InvalidModel {
-                        source_name: source_name(trial),
+                        source_name: trial.source_name(),
                         model: model.name.clone(),
                         msg: format!(
                             "segment {} has {} markers; the cluster method needs 3 or more",
@@ -530,7 +522,7 @@ fn resolve_segments(
                     Some(r) => ResolvedFrame::Cluster(r),
                     None => {
                         return Err(FitError::SegmentNeverEstimated {
-                            source_name: source_name(trial),
+                            source_name: trial.source_name(),
                             segment: s.name.clone(),
                             frames: trial.n_frames(),
                             reason: "no frame with 3 or more non-collinear cluster markers".into(),
@@ -551,7 +543,7 @@ fn unreachable_absent(
     segment: &str,
 ) -> Result<ResolvedFrame, FitError> {
     Err(FitError::InvalidModel {
-        source_name: source_name(trial),
+        source_name: trial.source_name(),
         model: model.name.clone(),
         msg: format!("segment {segment}: the triad's points cannot be resolved"),
     })
@@ -649,7 +641,7 @@ pub fn tentative_frames(
 ) -> Result<TentativeFrames, FitError> {
     if trial.n_frames() == 0 || trial.markers.n_markers() == 0 {
         return Err(FitError::EmptyTrial {
-            source_name: source_name(trial),
+            source_name: trial.source_name(),
         });
     }
     check_structure(trial, model)?;
@@ -662,7 +654,7 @@ pub fn tentative_frames(
     for (s, frames) in model.segments.iter().zip(&segments) {
         if frames.present() == 0 {
             return Err(FitError::SegmentNeverEstimated {
-                source_name: source_name(trial),
+                source_name: trial.source_name(),
                 segment: s.name.clone(),
                 frames: trial.n_frames(),
                 reason: most_frequent_reason(frames, trial.markers.labels()),
@@ -782,7 +774,7 @@ pub fn joint_geometry(
         };
         let Some(sol) = solved else {
             return Err(FitError::NoCommonFrames {
-                source_name: source_name(trial),
+                source_name: trial.source_name(),
                 joint: j.name.clone(),
                 parent: model.segments[j.parent].name.clone(),
                 child: model.segments[j.child].name.clone(),

@@ -40,14 +40,6 @@ enum Kind {
     Cluster(ClusterReference),
 }
 
-fn source_name(trial: &Trial) -> String {
-    if trial.source.is_empty() {
-        "<in-memory trial>".into()
-    } else {
-        trial.source.clone()
-    }
-}
-
 impl FrameDef {
     /// The frame of segment `seg` of `model`. With `markers = None`, the model's own frame
     /// (its triad, or the cluster fit of all its markers). With a list of the segment's markers
@@ -113,7 +105,7 @@ impl FrameDef {
         let mut resolved = Vec::with_capacity(3);
         for p in points {
             let r = PointIdx::resolve(p, trial).map_err(|marker| SkinError::MarkerAbsent {
-                source_name: source_name(trial),
+                source_name: trial.source_name(),
                 segment: segment.to_string(),
                 marker,
             })?;
@@ -165,7 +157,7 @@ impl FrameDef {
                 .markers
                 .index_of(m)
                 .ok_or_else(|| SkinError::MarkerAbsent {
-                    source_name: source_name(trial),
+                    source_name: trial.source_name(),
                     segment: segment.to_string(),
                     marker: m.clone(),
                 })?;
@@ -179,7 +171,7 @@ impl FrameDef {
         }
         let reference =
             ClusterReference::from_trial(trial, &markers).ok_or_else(|| SkinError::NoFrame {
-                source_name: source_name(trial),
+                source_name: trial.source_name(),
                 segment: segment.to_string(),
                 reason: format!(
                     "no frame has all of {} present in a non-collinear shape",

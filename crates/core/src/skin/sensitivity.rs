@@ -216,14 +216,6 @@ impl SkinAnalysis {
     }
 }
 
-fn source_name(trial: &Trial) -> String {
-    if trial.source.is_empty() {
-        "<in-memory trial>".into()
-    } else {
-        trial.source.clone()
-    }
-}
-
 /// The difference `b - a` of two angles (rad), wrapped to (-π, π].
 #[inline]
 pub fn wrapped_difference(b: f64, a: f64) -> f64 {
@@ -265,13 +257,13 @@ pub fn analyse(
     let rate = trial.point_rate_hz;
     if trial.n_frames() == 0 || trial.markers.n_markers() == 0 {
         return Err(SkinError::BadTrial {
-            source_name: source_name(trial),
+            source_name: trial.source_name(),
             msg: "the trial has no frames".into(),
         });
     }
     if !(rate.is_finite() && rate > 0.0) {
         return Err(SkinError::BadTrial {
-            source_name: source_name(trial),
+            source_name: trial.source_name(),
             msg: format!("the point rate {rate} Hz is not a positive rate"),
         });
     }
@@ -301,7 +293,7 @@ pub fn analyse(
             |(_, r)| r.describe(trial.markers.labels()),
         );
         return Err(SkinError::NoFrame {
-            source_name: source_name(trial),
+            source_name: trial.source_name(),
             segment: segment.to_string(),
             reason,
         });
