@@ -10,8 +10,9 @@
 use std::time::Instant;
 
 use linkfit::estimate::chain::{joint_centres, link_poses_in_place, ChainJoint};
-use linkfit::estimate::fit::{compute_vmarkers, joint_geometry, tentative_frames};
+use linkfit::estimate::vmarkers::compute_vmarkers;
 use linkfit::estimate::{fit, FitOptions, FrameChoice};
+use linkfit::estimate::{joint_geometry, tentative_frames};
 use linkfit::model::builtin;
 use linkfit::trial::{Markers, Trial};
 use nalgebra::{Matrix3, Rotation3, Vector3};
@@ -118,17 +119,7 @@ fn main() {
             let t1 = Instant::now();
             let (sol, _) = joint_geometry(&trial, &model, &tent, &serial).expect("step 2");
             let t2 = Instant::now();
-            let joints: Vec<ChainJoint> = model
-                .joints
-                .iter()
-                .zip(&sol)
-                .map(|(j, s)| ChainJoint {
-                    parent: j.parent,
-                    child: j.child,
-                    r_parent: s.r_parent,
-                    r_child: s.r_child,
-                })
-                .collect();
+            let joints = ChainJoint::of_model(&model, &sol);
             let mut links = tent.segments;
             link_poses_in_place(&mut links, &joints);
             let centres: Vec<_> = joints

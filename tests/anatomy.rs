@@ -39,7 +39,7 @@ fn check_against_truth(yaw: f64, seq: Sequence) {
         let kjc = Vector3::from(truth.joints[1].centre_m[t]);
         let expected = table_frames(&p, hjc, kjc);
         for (s, (o, a)) in expected.iter().enumerate() {
-            let got = k.segments[s].poses.poses[t].unwrap();
+            let got = *k.segments[s].poses.pose(t).unwrap();
             worst_rad = worst_rad.max(rotation_angle(a, &got.rotation));
             worst_m = worst_m.max((o - got.origin).norm());
         }
@@ -77,7 +77,7 @@ fn check_against_truth(yaw: f64, seq: Sequence) {
     let pd =
         ((p0("r-ASIS") + p0("l-ASIS")) / 2.0 - (p0("r-PSIS") + p0("l-PSIS")) / 2.0).norm() * 1e3;
     let want = o + a * Vector3::new(-0.24 * pd - 9.9, -0.30 * pw - 10.9, 0.33 * pw + 7.3) * 1e-3;
-    let link = f.segments[0].link.poses[0].unwrap();
+    let link = *f.segments[0].link.pose(0).unwrap();
     let got = link.transform(&Vector3::from(r.centre_parent_m));
     assert!(
         (got - want).norm() < 1e-9,
@@ -272,6 +272,6 @@ fn output_folder_holds_anatomical_poses_angles_and_step3() {
     let poses = std::fs::read_to_string(dir.join("poses.csv")).unwrap();
     let prow: Vec<&str> = poses.lines().nth(1).unwrap().split(',').collect();
     let ox: f64 = prow[2].parse().unwrap();
-    assert!((ox - k.segments[0].poses.poses[0].unwrap().origin.x).abs() < 1e-6);
+    assert!((ox - k.segments[0].poses.pose(0).unwrap().origin.x).abs() < 1e-6);
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -137,8 +137,8 @@ fn mot_parses_as_opensim_storage_with_the_fit_angles() {
         for (k, j) in fit.joints.iter().enumerate() {
             let a = &row[1 + 3 * k..4 + 3 * k];
             let (u, l) = (
-                fit.segments[j.parent].link.poses[t],
-                fit.segments[j.child].link.poses[t],
+                fit.segments[j.parent].link.pose(t),
+                fit.segments[j.child].link.pose(t),
             );
             match (u, l) {
                 (Some(u), Some(l)) => {
@@ -352,7 +352,7 @@ fn bvh_reproduces_the_link_poses() {
         let g = forward_kinematics(&joints, row);
         let poses: Vec<_> = joints
             .iter()
-            .map(|j| fit.segments[seg(&j.name)].link.poses[t])
+            .map(|j| fit.segments[seg(&j.name)].link.pose(t).copied())
             .collect();
         if poses.iter().any(Option::is_none) {
             continue;

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use linkfit::condition::{condition, ConditionOptions, FillOutcome};
-use linkfit::estimate::fit::tentative_frames;
+use linkfit::estimate::tentative_frames;
 use linkfit::estimate::{fit, Fit, FitOptions, FrameChoice, MissingReason};
 use linkfit::model::{builtin, labels, Model};
 use linkfit::Trial;
@@ -101,7 +101,7 @@ fn link_differences(a: &Fit, b: &Fit) -> (f64, bool) {
     let mut worst: f64 = 0.0;
     let mut same_postures = true;
     for (sa, sb) in a.segments.iter().zip(&b.segments) {
-        for (pa, pb) in sa.link.poses.iter().zip(&sb.link.poses) {
+        for (pa, pb) in sa.link.iter().zip(sb.link.iter()) {
             if let (Some(pa), Some(pb)) = (pa, pb) {
                 worst = worst.max((pa.origin - pb.origin).norm());
                 same_postures &= pa.rotation == pb.rotation;
@@ -144,8 +144,8 @@ fn qualisys_with_deleted_markers_in_the_library() {
         for t in 0..n {
             match &hit {
                 Some((marker, r)) if r.contains(&t) => {
-                    assert!(b.poses[t].is_none(), "{} {t}", seg.name);
-                    let reason = b.missing.iter().find(|(f, _)| *f == t).unwrap().1;
+                    assert!(b.pose(t).is_none(), "{} {t}", seg.name);
+                    let reason = b.poses[t].unwrap_err();
                     assert_eq!(
                         reason,
                         MissingReason::MarkerMissing(gapped.markers.index_of(marker).unwrap())
@@ -153,7 +153,7 @@ fn qualisys_with_deleted_markers_in_the_library() {
                 }
                 _ => {
                     assert_eq!(a.poses[t], b.poses[t], "{} frame {t}", seg.name);
-                    assert!(b.poses[t].is_some());
+                    assert!(b.pose(t).is_some());
                     compared += 1;
                 }
             }
@@ -197,16 +197,12 @@ fn qualisys_with_deleted_markers_in_the_library() {
     assert!(same_postures);
     assert!(origin_shift < 0.01);
     for s in &f_gap.segments {
-        for (t, p) in s.link.poses.iter().enumerate() {
-            if let Some(p) = p {
-                assert!(p
-                    .origin
-                    .iter()
-                    .chain(p.rotation.iter())
-                    .all(|x| x.is_finite()));
-            } else {
-                assert!(s.link.missing.iter().any(|(f, _)| *f == t));
-            }
+        for p in s.link.iter().flatten() {
+            assert!(p
+                .origin
+                .iter()
+                .chain(p.rotation.iter())
+                .all(|x| x.is_finite()));
         }
     }
 
@@ -230,8 +226,8 @@ fn qualisys_with_deleted_markers_in_the_library() {
     .collect();
     assert_eq!(runs_of(&c_gap), expected_cluster);
     for t in (10..13).chain(150..160) {
-        assert!(c_gap.segments[0].link.poses[t].is_some(), "pelvis {t}");
-        assert!(c_gap.segments[2].link.poses[t].is_some(), "shank {t}");
+        assert!(c_gap.segments[0].link.pose(t).is_some(), "pelvis {t}");
+        assert!(c_gap.segments[2].link.pose(t).is_some(), "shank {t}");
     }
     // Three of four markers: the fit of those that remain, close to the fit of all four.
     let mut worst_partial: f64 = 0.0;
@@ -239,8 +235,8 @@ fn qualisys_with_deleted_markers_in_the_library() {
     for (s, range) in [(0usize, 10..13), (2, 150..160)] {
         for t in range {
             let (a, b) = (
-                c_full.segments[s].link.poses[t].unwrap(),
-                c_gap.segments[s].link.poses[t].unwrap(),
+                *c_full.segments[s].link.pose(t).unwrap(),
+                *c_gap.segments[s].link.pose(t).unwrap(),
             );
             worst_partial = worst_partial.max((a.origin - b.origin).norm());
             let r = a.rotation.tr_mul(&b.rotation);
@@ -696,7 +692,7 @@ fn sample26_walks_with_cluster_frames() {
             })
             .collect::<Vec<_>>();
         for &t in &partial {
-            assert!(f.segments[1].link.poses[t].is_some() || f.segments[0].link.poses[t].is_none());
+            assert!(f.segments[1].link.pose(t).is_some() || f.segments[0].link.pose(t).is_none());
         }
         // Through the command line, on the file as recorded: no NaN anywhere, the same missing
         // frames reported, in file frame numbers.

@@ -185,11 +185,11 @@ fn check_exact(trial: &Trial, truth: &Truth, model: &Model, opts: &FitOptions) -
     // Link poses: the tentative posture differs from the true link frame by a constant
     // rotation C, the link origin from the true one by a constant local offset d.
     for (k, seg) in f.segments.iter().enumerate() {
-        let p0 = seg.link.poses[0].unwrap();
+        let p0 = *seg.link.pose(0).unwrap();
         let (o0, r0) = truth.links[0][k];
         let c = r0.transpose() * p0.rotation;
         let d = r0.transpose() * (p0.origin - o0);
-        for (t, p) in seg.link.poses.iter().enumerate() {
+        for (t, p) in seg.link.iter().enumerate() {
             let p = p.unwrap();
             let (o, r) = truth.links[t][k];
             worst_rad = worst_rad.max(angle_between(&(r * c), &p.rotation));
@@ -446,16 +446,15 @@ fn frames_without_a_segment_are_missing_with_reasons_and_step2_uses_common_frame
     assert_eq!(f.joints[1].solution.frames_used, n - 22);
     assert_eq!(f.joints[2].solution.frames_used, n - 22);
     let tt = trial.markers.index_of("TT").unwrap();
-    let shank_missing = &f.segments[2].link.missing;
+    let shank_missing: Vec<_> = f.segments[2].link.missing().collect();
     assert_eq!(shank_missing.len(), 22);
     assert_eq!(shank_missing[0], (100, MissingReason::MarkerMissing(tt)));
     assert_eq!(shank_missing[21], (200, MissingReason::MarkerMissing(lm)));
     assert!(f.segments[3]
         .link
-        .missing
-        .iter()
-        .all(|(_, r)| *r == MissingReason::ParentLinkMissing));
-    assert_eq!(f.segments[3].link.missing.len(), 22);
+        .missing()
+        .all(|(_, r)| r == MissingReason::ParentLinkMissing));
+    assert_eq!(f.segments[3].link.n_missing(), 22);
     assert_eq!(f.joints[1].centres[110], None);
     let runs = f.missing_runs();
     assert!(runs
@@ -553,9 +552,9 @@ fn the_cluster_fits_the_markers_present_when_one_is_missing() {
     };
     let f = fit(&trial, &builtin::paper_right_leg(), &opts).unwrap();
     // Shank: 4 markers, never fewer than 3 present... except 60..70 where only LM, MM remain.
-    assert_eq!(f.segments[2].link.missing.len(), 10);
+    assert_eq!(f.segments[2].link.n_missing(), 10);
     assert_eq!(
-        f.segments[2].link.missing[0].1,
+        f.segments[2].link.missing().next().unwrap().1,
         MissingReason::TooFewClusterMarkers(2)
     );
     for (t, c) in f.joints[1].centres.iter().enumerate() {

@@ -91,10 +91,7 @@ fn check_report(
     assert_eq!(data.angles.len(), 3 + 4);
     assert_eq!(
         data.unestimated.len(),
-        f.segments
-            .iter()
-            .map(|s| s.link.missing.len())
-            .sum::<usize>()
+        f.segments.iter().map(|s| s.link.n_missing()).sum::<usize>()
     );
     let t = Instant::now();
     let html = render_html(&data);

@@ -32,7 +32,6 @@ fn model() -> Model {
 fn local_matching(trial: &Trial, def: &FrameDef, target: &[Option<Matrix3<f64>>]) -> LocalFrame {
     let tentative: Vec<Option<Matrix3<f64>>> = def
         .poses(trial)
-        .poses
         .iter()
         .map(|p| p.map(|p| p.rotation))
         .collect();

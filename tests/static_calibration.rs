@@ -107,7 +107,7 @@ fn reconstructed_landmarks_are_the_true_ones_and_angles_match_the_table() {
             Vector3::from(walk.truth.joints[1].centre_m[t]),
         );
         for (s, (_, a)) in e.iter().enumerate() {
-            let got = k.segments[s].poses.poses[t].unwrap();
+            let got = *k.segments[s].poses.pose(t).unwrap();
             worst = worst.max(rotation_angle(a, &got.rotation));
         }
         for j in 0..3 {
@@ -162,8 +162,7 @@ fn gaps_leave_frames_missing_with_reasons_never_garbage() {
                 assert!(e.phi.is_finite() && e.theta.is_finite() && e.psi.is_finite());
             }
             None => assert!(
-                k.segments[2].poses.missing.iter().any(|(f, _)| *f == t)
-                    || k.segments[3].poses.missing.iter().any(|(f, _)| *f == t),
+                k.segments[2].poses.pose(t).is_none() || k.segments[3].poses.pose(t).is_none(),
                 "frame {t} missing without a reason"
             ),
         }
@@ -281,7 +280,7 @@ fn calibrated_walk(
                 let seg = &k.segments[model.joints[knee].child].poses;
                 let par = &k.segments[model.joints[knee].parent].poses;
                 assert!(
-                    seg.missing.iter().chain(&par.missing).any(|(f, _)| *f == t),
+                    seg.pose(t).is_none() || par.pose(t).is_none(),
                     "frame {t} has no angle and no reason"
                 );
             }

@@ -106,7 +106,7 @@ fn thigh_framed_from_the_regression_hip_centre() {
         });
         let thigh_markers = p(le).is_some() && p(me).is_some();
         assert_eq!(
-            thigh.poses[t].is_some(),
+            thigh.pose(t).is_some(),
             expected.is_some() && thigh_markers,
             "frame {t}: thigh frame exists exactly where the pelvis markers and LE, ME do"
         );
@@ -116,7 +116,7 @@ fn thigh_framed_from_the_regression_hip_centre() {
         }
         if thigh_markers && pel.is_none() {
             gaps_seen += 1;
-            let reason = thigh.missing.iter().find(|(u, _)| *u == t).unwrap().1;
+            let reason = thigh.poses[t].unwrap_err();
             assert!(
                 matches!(reason, MissingReason::MarkerMissing(i) if pelvis.contains(&i))
                     || reason == MissingReason::ParentLinkMissing,

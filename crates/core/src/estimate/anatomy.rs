@@ -1,4 +1,6 @@
-//! Step 3: anatomical frames, a stage after [`fit`](super::fit()).
+//! Step 3: anatomical frames, a stage after [`fit`](super::fit()): from a [`Fit`]
+//! ([`anatomical_kinematics`]) or from link poses and joint vectors alone
+//! ([`kinematics_from_links`]).
 //!
 //! Each segment with an anatomical frame in the model ([`AnatomicalFrameDef`]) gets a constant
 //! transform from its link frame (the tentative frame's axes `A'`, at the origin of Eq. 4–5) to
@@ -18,9 +20,11 @@
 use nalgebra::{Matrix3, Vector3};
 
 use super::angles::{relative_angles, JointAngles};
+use super::chain::{joint_centres, ChainJoint};
 use super::euler::Sequence;
 use super::fit::Fit;
-use super::frames::{PointIdx, Pose, SegmentFrames};
+use super::frames::{Pose, SegmentFrames};
+use super::points::PointIdx;
 use super::regression::{hip_centre_from_points, pelvis_frame};
 use linkfit_data::model::{
     AnatomicalFrameDef, Axis, AxisDef, Model, Point, RegressionMethod, Side,
@@ -99,6 +103,16 @@ pub enum AnatomyError {
         /// The model given.
         model: String,
     },
+    /// The link poses or joint vectors given do not match the model or the trial.
+    #[error("{source_name}: model {model}: {what}")]
+    LinksMismatch {
+        /// The trial's source.
+        source_name: String,
+        /// The model given.
+        model: String,
+        /// What does not match, with the numbers.
+        what: String,
+    },
 }
 
 /// A segment's anatomical frame and poses.
@@ -155,7 +169,10 @@ pub struct Kinematics {
 struct Points<'a> {
     trial: &'a Trial,
     model: &'a Model,
-    fit: &'a Fit,
+    /// Per segment, its link poses.
+    links: &'a [&'a SegmentFrames],
+    /// Per joint, its joint vectors.
+    joints: &'a [ChainJoint],
     /// Per joint, the regression's centre in the parent's link frame, when used for frames.
     regression_local: Vec<Option<Vector3<f64>>>,
 }
@@ -169,15 +186,16 @@ impl Points<'_> {
                     .model
                     .joint_index(j)
                     .ok_or_else(|| format!("joint {j} is not in the model"))?;
+                let joint = &self.joints[ji];
+                let parent = self.links[joint.parent];
                 if let Some(r) = self.regression_local[ji] {
-                    let link = &self.fit.segments[self.model.joints[ji].parent].link;
-                    return Ok(link
-                        .poses
-                        .iter()
-                        .map(|p| p.map(|p| p.transform(&r)))
-                        .collect());
+                    return Ok(parent.iter().map(|p| p.map(|p| p.transform(&r))).collect());
                 }
-                Ok(self.fit.joints[ji].centres.clone())
+                Ok(joint_centres(
+                    parent,
+                    self.links[joint.child],
+                    &joint.r_parent,
+                ))
             }
             Point::Marker(_) | Point::Mid(_) => self.marker_trajectory(p),
         }
@@ -197,10 +215,9 @@ impl Points<'_> {
     /// The mean of the point in the link frame of segment `s` (m) and the frames used.
     fn local_mean(&self, s: usize, p: &Point) -> Result<(Vector3<f64>, usize), String> {
         let traj = self.trajectory(p)?;
-        let link = &self.fit.segments[s].link;
         let mut sum = Vector3::zeros();
         let mut k = 0usize;
-        for (pose, x) in link.poses.iter().zip(&traj) {
+        for (pose, x) in self.links[s].iter().zip(&traj) {
             if let (Some(pose), Some(x)) = (pose, x) {
                 sum += pose.local(x);
                 k += 1;
@@ -277,29 +294,105 @@ fn build_frame(
 }
 
 /// Step 3: anatomical frames of every segment that has a definition, their poses over the
-/// trial, the joint angles and the hip regressions. `trial` is the one `fit` was made from
-/// (after static calibration added its landmarks, if any).
+/// trial, the joint angles and the hip regressions, from a fit. `trial` is the one `fit` was
+/// made from (after static calibration added its landmarks, if any).
 pub fn anatomical_kinematics(
     trial: &Trial,
     model: &Model,
     fit: &Fit,
     opts: &AnatomyOptions,
 ) -> Result<Kinematics, AnatomyError> {
-    let src = trial.source_name();
     if fit.segments.len() != model.segments.len()
         || fit.joints.len() != model.joints.len()
         || fit.n_frames != trial.n_frames()
     {
         return Err(AnatomyError::FitMismatch {
-            source_name: src,
+            source_name: trial.source_name(),
             fit_model: fit.model.clone(),
             model: model.name.clone(),
         });
     }
+    let links: Vec<&SegmentFrames> = fit.segments.iter().map(|s| &s.link).collect();
+    let joints: Vec<ChainJoint> = fit
+        .joints
+        .iter()
+        .map(|j| ChainJoint {
+            parent: j.parent,
+            child: j.child,
+            r_parent: j.solution.r_parent,
+            r_child: j.solution.r_child,
+        })
+        .collect();
+    kinematics(trial, model, &links, &joints, opts)
+}
+
+/// Step 3 from link poses and joint vectors alone, without a [`Fit`]: `links[s]` are segment
+/// `s`'s link poses over `trial` (global, m; Eq. 4–5, e.g. from
+/// [`super::chain::link_poses_in_place`]) and `joints[j]` the joint vectors `r_un`, `r_ln` (m,
+/// in the parent's and the child's link frames) of the model's joint `j`; a joint centre is
+/// `O_u(t) + A_u(t) r_un` where both links have a pose. The result is what
+/// [`anatomical_kinematics`] gives for a fit with these link poses and joint vectors.
+pub fn kinematics_from_links(
+    trial: &Trial,
+    model: &Model,
+    links: &[SegmentFrames],
+    joints: &[ChainJoint],
+    opts: &AnatomyOptions,
+) -> Result<Kinematics, AnatomyError> {
+    let mismatch = |what: String| AnatomyError::LinksMismatch {
+        source_name: trial.source_name(),
+        model: model.name.clone(),
+        what,
+    };
+    if links.len() != model.segments.len() || joints.len() != model.joints.len() {
+        return Err(mismatch(format!(
+            "{} link pose series and {} joints given for {} segments and {} joints",
+            links.len(),
+            joints.len(),
+            model.segments.len(),
+            model.joints.len()
+        )));
+    }
+    if let Some((s, l)) = links
+        .iter()
+        .enumerate()
+        .find(|(_, l)| l.len() != trial.n_frames())
+    {
+        return Err(mismatch(format!(
+            "segment {} has link poses for {} frames, the trial has {}",
+            model.segments[s].name,
+            l.len(),
+            trial.n_frames()
+        )));
+    }
+    if let Some((g, m)) = joints
+        .iter()
+        .zip(&model.joints)
+        .find(|(g, m)| g.parent != m.parent || g.child != m.child)
+    {
+        return Err(mismatch(format!(
+            "joint {} joins segments {} and {}, the joint vectors given join {} and {}",
+            m.name, m.parent, m.child, g.parent, g.child
+        )));
+    }
+    let links: Vec<&SegmentFrames> = links.iter().collect();
+    kinematics(trial, model, &links, joints, opts)
+}
+
+/// Step 3 on checked inputs (see [`kinematics_from_links`]).
+fn kinematics(
+    trial: &Trial,
+    model: &Model,
+    links: &[&SegmentFrames],
+    joints: &[ChainJoint],
+    opts: &AnatomyOptions,
+) -> Result<Kinematics, AnatomyError> {
+    let src = trial.source_name();
     let mut points = Points {
         trial,
         model,
-        fit,
+        links,
+        joints,
         regression_local: vec![None; model.joints.len()],
     };
     // Regressions first: a frame may use their centres.
@@ -343,7 +436,7 @@ pub fn anatomical_kinematics(
             });
         };
         debug_assert!(pelvis_frame(&ra, &la, &ps).is_some());
-        let fitted = fit.joints[ji].solution.r_parent;
+        let fitted = joints[ji].r_parent;
         if r.use_for_frames {
             points.regression_local[ji] = Some(c);
         }
@@ -362,7 +455,7 @@ pub fn anatomical_kinematics(
 
     let anatomical = model.has_anatomical_frames() && !opts.tentative;
     let mut segments = Vec::with_capacity(model.segments.len());
-    for (si, (seg, sf)) in model.segments.iter().zip(&fit.segments).enumerate() {
+    for (si, (seg, link)) in model.segments.iter().zip(links).enumerate() {
         let transform = match (&seg.anatomical, anatomical) {
             (Some(def), true) => {
                 let local = |role: &str, p: &Point| {
@@ -386,21 +479,11 @@ pub fn anatomical_kinematics(
             _ => None,
         };
         let poses = match &transform {
-            None => sf.link.clone(),
-            Some(tr) => SegmentFrames {
-                poses: sf
-                    .link
-                    .poses
-                    .iter()
-                    .map(|p| {
-                        p.map(|p| Pose {
-                            origin: p.transform(&tr.origin),
-                            rotation: p.rotation * tr.rotation,
-                        })
-                    })
-                    .collect(),
-                missing: sf.link.missing.clone(),
-            },
+            None => (*link).clone(),
+            Some(tr) => link.map(|p| Pose {
+                origin: p.transform(&tr.origin),
+                rotation: p.rotation * tr.rotation,
+            }),
         };
         segments.push(AnatomicalSegment {
             name: seg.name.clone(),

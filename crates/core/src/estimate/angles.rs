@@ -63,9 +63,8 @@ pub fn relative_angles(
     seq: Sequence,
 ) -> Vec<Option<EulerAngles>> {
     parent
-        .poses
         .iter()
-        .zip(&child.poses)
+        .zip(child.iter())
         .map(|(p, c)| match (p, c) {
             (Some(p), Some(c)) => Some(EulerAngles::of(&p.rotation.tr_mul(&c.rotation), seq)),
             _ => None,

@@ -13,6 +13,8 @@
 use nalgebra::Vector3;
 
 use super::frames::{MissingReason, SegmentFrames};
+use super::joints::JointSolution;
+use linkfit_data::model::Model;
 
 /// A joint of the chain as the chain needs it: parent and child segment indices and the joint
 /// vectors `r_un` (parent's tentative frame, m) and `r_ln` (child's, m).
@@ -26,6 +28,24 @@ pub struct ChainJoint {
     pub r_parent: Vector3<f64>,
     /// `r_ln` (m, child's frame).
     pub r_child: Vector3<f64>,
+}
+
+impl ChainJoint {
+    /// The chain's joints of `model` with the joint vectors of Step 2 (`solutions[j]` for the
+    /// model's joint `j`).
+    pub fn of_model(model: &Model, solutions: &[JointSolution]) -> Vec<ChainJoint> {
+        model
+            .joints
+            .iter()
+            .zip(solutions)
+            .map(|(j, s)| ChainJoint {
+                parent: j.parent,
+                child: j.child,
+                r_parent: s.r_parent,
+                r_child: s.r_child,
+            })
+            .collect()
+    }
 }
 
 /// Turns the tentative frames `frames[seg]` into link poses in place (global, m): postures
@@ -46,22 +66,14 @@ pub fn link_poses_in_place(frames: &mut [SegmentFrames], joints: &[ChainJoint]) 
             let (a, b) = frames.split_at_mut(j.parent);
             (&b[0], &mut a[j.child])
         };
-        let mut newly_missing = Vec::new();
-        for (t, (pu, pl)) in parent.poses.iter().zip(child.poses.iter_mut()).enumerate() {
+        for (pu, pl) in parent.poses.iter().zip(child.poses.iter_mut()) {
             match (pu, pl.as_mut()) {
-                (Some(u), Some(l)) => {
+                (Ok(u), Ok(l)) => {
                     l.origin = u.origin + u.rotation * j.r_parent - l.rotation * j.r_child;
                 }
-                (None, Some(_)) => {
-                    *pl = None;
-                    newly_missing.push((t, MissingReason::ParentLinkMissing));
-                }
-                (_, None) => {}
+                (Err(_), Ok(_)) => *pl = Err(MissingReason::ParentLinkMissing),
+                (_, Err(_)) => {}
             }
-        }
-        if !newly_missing.is_empty() {
-            child.missing.extend(newly_missing);
-            child.missing.sort_by_key(|(t, _)| *t);
         }
     }
 }
@@ -74,9 +86,8 @@ pub fn joint_centres(
     r_parent: &Vector3<f64>,
 ) -> Vec<Option<Vector3<f64>>> {
     parent
-        .poses
         .iter()
-        .zip(&child.poses)
+        .zip(child.iter())
         .map(|(u, l)| match (u, l) {
             (Some(u), Some(_)) => Some(u.transform(r_parent)),
             _ => None,
@@ -99,7 +110,7 @@ mod tests {
     #[test]
     fn chain_keeps_joints_connected_and_propagates_missing_parents() {
         let p = |o: [f64; 3], r: Matrix3<f64>| {
-            Some(Pose {
+            Ok(Pose {
                 origin: Vector3::from(o),
                 rotation: r,
             })
@@ -107,12 +118,10 @@ mod tests {
         let r1 = Rotation3::from_euler_angles(0.2, 0.1, -0.3).into_inner();
         let r2 = Rotation3::from_euler_angles(-0.5, 0.4, 0.9).into_inner();
         let root = SegmentFrames {
-            poses: vec![p([0.0, 0.0, 1.0], r1), None],
-            missing: vec![(1, MissingReason::MarkerMissing(0))],
+            poses: vec![p([0.0, 0.0, 1.0], r1), Err(MissingReason::MarkerMissing(0))],
         };
         let child = SegmentFrames {
             poses: vec![p([5.0, 5.0, 5.0], r2), p([1.0, 1.0, 1.0], r2)],
-            missing: vec![],
         };
         let j = ChainJoint {
             parent: 0,
@@ -122,14 +131,14 @@ mod tests {
         };
         let mut links = vec![root, child];
         link_poses_in_place(&mut links, &[j]);
-        let u = links[0].poses[0].unwrap();
-        let l = links[1].poses[0].unwrap();
+        let u = *links[0].pose(0).unwrap();
+        let l = *links[1].pose(0).unwrap();
         // Eq. 6: both sides of the joint coincide; the posture is the child's own.
         assert!((u.transform(&j.r_parent) - l.transform(&j.r_child)).norm() < 1e-15);
         assert_eq!(l.rotation, r2);
-        assert_eq!(links[1].poses[1], None);
+        assert_eq!(links[1].poses[1], Err(MissingReason::ParentLinkMissing));
         assert_eq!(
-            links[1].missing,
+            links[1].missing().collect::<Vec<_>>(),
             vec![(1, MissingReason::ParentLinkMissing)]
         );
         let c = joint_centres(&links[0], &links[1], &j.r_parent);

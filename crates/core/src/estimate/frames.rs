@@ -12,8 +12,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::regression::hip_centre_from_points;
-use linkfit_data::model::{FrameMethod, Model, Point, RegressionMethod, Side};
+use super::points::sample;
 use linkfit_data::trial::Trial;
 
 /// Relative size below which a triangle counts as numerically degenerate in a single frame:
@@ -86,19 +85,68 @@ impl MissingReason {
     }
 }
 
-/// The tentative frames of one segment over a trial.
-#[derive(Debug, Clone, PartialEq)]
+/// The tentative frames (or link poses) of one segment over a trial: per frame, the pose
+/// (global, m) or why the segment has none there.
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct SegmentFrames {
-    /// Per frame: the tentative frame (global, metres) or `None`.
-    pub poses: Vec<Option<Pose>>,
-    /// `(frame, reason)` for every frame where `poses` is `None`, in frame order.
-    pub missing: Vec<(usize, MissingReason)>,
+    /// Per frame of the trial, in order: the pose, or the reason it is missing.
+    pub poses: Vec<Result<Pose, MissingReason>>,
 }
 
 impl SegmentFrames {
+    /// Frames in the trial.
+    pub fn len(&self) -> usize {
+        self.poses.len()
+    }
+
+    /// Whether the trial has no frames.
+    pub fn is_empty(&self) -> bool {
+        self.poses.is_empty()
+    }
+
+    /// The pose in frame `t`, if the segment has one there (`None` past the end too).
+    #[inline]
+    pub fn pose(&self, t: usize) -> Option<&Pose> {
+        self.poses.get(t)?.as_ref().ok()
+    }
+
+    /// Per frame, the pose or `None`.
+    pub fn iter(&self) -> impl ExactSizeIterator<Item = Option<&Pose>> + '_ {
+        self.poses.iter().map(|p| p.as_ref().ok())
+    }
+
     /// Number of frames with a pose.
     pub fn present(&self) -> usize {
-        self.poses.len() - self.missing.len()
+        self.poses.iter().filter(|p| p.is_ok()).count()
+    }
+
+    /// `(frame, reason)` for every frame without a pose, in frame order.
+    pub fn missing(&self) -> impl Iterator<Item = (usize, MissingReason)> + '_ {
+        self.poses
+            .iter()
+            .enumerate()
+            .filter_map(|(t, p)| p.as_ref().err().map(|r| (t, *r)))
+    }
+
+    /// Number of frames without a pose.
+    pub fn n_missing(&self) -> usize {
+        self.len() - self.present()
+    }
+
+    /// The same frames with every pose passed through `f` (the reasons kept).
+    pub fn map(&self, f: impl Fn(&Pose) -> Pose) -> SegmentFrames {
+        self.poses
+            .iter()
+            .map(|p| p.as_ref().map(&f).map_err(|r| *r))
+            .collect()
+    }
+}
+
+impl FromIterator<Result<Pose, MissingReason>> for SegmentFrames {
+    fn from_iter<I: IntoIterator<Item = Result<Pose, MissingReason>>>(iter: I) -> Self {
+        SegmentFrames {
+            poses: iter.into_iter().collect(),
+        }
     }
 }
 
@@ -183,138 +231,6 @@ pub fn triangle_shape(a: f64, b: f64, c: f64) -> Option<TriangleShape> {
         incenter_centroid_m: (inc - centroid).norm(),
         min_altitude_m: twice_area / longest,
     })
-}
-
-/// A model point resolved to trial marker indices.
-#[derive(Debug, Clone, PartialEq)]
-pub(crate) enum PointIdx {
-    One(usize),
-    Mid(Vec<usize>),
-    /// A hip centre by regression over three points (r-ASIS, l-ASIS, PSIS point) of the same
-    /// frame: `joint(NAME)` in a triad ([`PointIdx::resolve_in`]).
-    Regression {
-        method: RegressionMethod,
-        side: Side,
-        points: Box<[PointIdx; 3]>,
-    },
-}
-
-impl PointIdx {
-    /// Resolves `point` against the trial's labels; `Err(name)` names the first absent marker
-    /// (or, for `joint(NAME)`, which needs the model, the point: see [`PointIdx::resolve_in`]).
-    pub(crate) fn resolve(point: &Point, trial: &Trial) -> Result<PointIdx, String> {
-        let find = |m: &str| trial.markers.index_of(m).ok_or_else(|| m.to_string());
-        Ok(match point {
-            Point::Marker(m) => PointIdx::One(find(m)?),
-            Point::Mid(ms) => PointIdx::Mid(ms.iter().map(|m| find(m)).collect::<Result<_, _>>()?),
-            Point::Joint(_) => return Err(point.to_string()),
-        })
-    }
-
-    /// [`PointIdx::resolve`], with `joint(NAME)` resolved to the regression of `model`'s joint
-    /// NAME over its points; `Err(name)` names the first absent marker, or the point when the
-    /// joint or its regression (with a PSIS point) does not exist.
-    pub(crate) fn resolve_in(
-        point: &Point,
-        trial: &Trial,
-        model: &Model,
-    ) -> Result<PointIdx, String> {
-        let Point::Joint(name) = point else {
-            return PointIdx::resolve(point, trial);
-        };
-        let r = model
-            .joint_index(name)
-            .map(|j| &model.joints[j])
-            .and_then(|j| j.regression.as_ref().map(|r| (j.side, r)));
-        let Some((side, r)) = r else {
-            return Err(point.to_string());
-        };
-        let psis = r.psis.as_ref().ok_or_else(|| point.to_string())?;
-        Ok(PointIdx::Regression {
-            method: r.method,
-            side,
-            points: Box::new([
-                PointIdx::resolve(&r.r_asis, trial)?,
-                PointIdx::resolve(&r.l_asis, trial)?,
-                PointIdx::resolve(psis, trial)?,
-            ]),
-        })
-    }
-
-    /// The point's position (m, global) in a frame's marker slice, or why it has none: a
-    /// missing marker, or for a regression centre a degenerate pelvis frame
-    /// ([`MissingReason::Collinear`]: the ASIS coincide or the PSIS point is on their line).
-    #[inline]
-    pub(crate) fn eval(&self, frame: &[[f64; 3]]) -> Result<Vector3<f64>, MissingReason> {
-        match self {
-            PointIdx::One(i) => sample(frame, *i).ok_or(MissingReason::MarkerMissing(*i)),
-            PointIdx::Mid(is) => {
-                let mut acc = Vector3::zeros();
-                for &i in is {
-                    acc += sample(frame, i).ok_or(MissingReason::MarkerMissing(i))?;
-                }
-                Ok(acc / is.len().max(1) as f64)
-            }
-            PointIdx::Regression {
-                method,
-                side,
-                points,
-            } => {
-                let r = points[0].eval(frame)?;
-                let l = points[1].eval(frame)?;
-                let p = points[2].eval(frame)?;
-                hip_centre_from_points(*method, *side, &r, &l, &p)
-                    .map(|(c, _, _)| c)
-                    .ok_or(MissingReason::Collinear)
-            }
-        }
-    }
-}
-
-/// Marker `i` of a frame's marker slice (NaN = missing).
-#[inline]
-pub(crate) fn sample(frame: &[[f64; 3]], i: usize) -> Option<Vector3<f64>> {
-    let p = frame[i];
-    if p[0].is_nan() {
-        None
-    } else {
-        Some(Vector3::new(p[0], p[1], p[2]))
-    }
-}
-
-/// The paper's triad frame (Step 1, global, metres) of `points` in one frame's markers
-/// (`frame[i]` is marker `i`, NaN marking a missing sample, as [`Trial::markers`]'s raw array).
-#[inline]
-pub(crate) fn triad_pose(
-    points: &[PointIdx; 3],
-    frame: &[[f64; 3]],
-) -> Result<Pose, MissingReason> {
-    let p1 = points[0].eval(frame)?;
-    let p2 = points[1].eval(frame)?;
-    let p3 = points[2].eval(frame)?;
-    triad_frame(&p1, &p2, &p3)
-}
-
-/// The tentative frames of a triad segment: `points` resolved into the trial's markers.
-pub(crate) fn triad_frames(trial: &Trial, points: &[PointIdx; 3]) -> SegmentFrames {
-    let n = trial.markers.n_markers();
-    let raw = trial.markers.raw_metres();
-    let n_frames = trial.n_frames();
-    let mut poses = Vec::with_capacity(n_frames);
-    let mut missing = Vec::new();
-    if n == 0 {
-        return SegmentFrames { poses, missing };
-    }
-    for (t, frame) in raw.chunks_exact(n).enumerate() {
-        match triad_pose(points, frame) {
-            Ok(p) => poses.push(Some(p)),
-            Err(e) => {
-                poses.push(None);
-                missing.push((t, e));
-            }
-        }
-    }
-    SegmentFrames { poses, missing }
 }
 
 /// The reference shape of a marker cluster, in its own frame (metres): the mean shape over the
@@ -450,100 +366,46 @@ fn rotation_from_covariance(h: &Matrix3<f64>) -> Option<Matrix3<f64>> {
     Some(u * d * vt)
 }
 
-/// The tentative frames of a cluster segment against `reference`, fitting the markers present
-/// in each frame when at least three are.
-pub(crate) fn cluster_frames(trial: &Trial, reference: &ClusterReference) -> SegmentFrames {
-    let n = trial.markers.n_markers();
-    let raw = trial.markers.raw_metres();
-    let n_frames = trial.n_frames();
-    let mut poses = Vec::with_capacity(n_frames);
-    let mut missing = Vec::new();
-    if n == 0 {
-        return SegmentFrames { poses, missing };
-    }
+/// The tentative frame (global, m) of a cluster segment against `reference` in one frame's
+/// markers (`frame[i]` is marker `i`, NaN marking a missing sample, as
+/// [`linkfit_data::trial::Markers::raw_metres`]): the least-squares fit ([`kabsch`]) of the
+/// markers present when at least three are. `scratch` holds the present markers' positions
+/// (reused across frames; its contents on entry do not matter).
+pub fn cluster_pose(
+    reference: &ClusterReference,
+    frame: &[[f64; 3]],
+    scratch: &mut ClusterScratch,
+) -> Result<Pose, MissingReason> {
     let k = reference.markers.len();
-    let mut p = vec![Vector3::zeros(); k];
-    let mut present: Vec<usize> = Vec::with_capacity(k);
-    for (t, frame) in raw.chunks_exact(n).enumerate() {
-        present.clear();
-        let mut first_absent = None;
-        for (j, &m) in reference.markers.iter().enumerate() {
-            match sample(frame, m) {
-                Some(v) => {
-                    p[j] = v;
-                    present.push(j);
-                }
-                None => {
-                    first_absent.get_or_insert(m);
-                }
+    scratch.p.resize(k, Vector3::zeros());
+    scratch.present.clear();
+    let mut first_absent = None;
+    for (j, &m) in reference.markers.iter().enumerate() {
+        match sample(frame, m) {
+            Some(v) => {
+                scratch.p[j] = v;
+                scratch.present.push(j);
             }
-        }
-        let r = if present.len() < 3 {
-            Err(match first_absent {
-                Some(m) if present.len() + 1 == k || k == 3 => MissingReason::MarkerMissing(m),
-                _ => MissingReason::TooFewClusterMarkers(present.len()),
-            })
-        } else {
-            kabsch(&reference.shape, &p, &present)
-        };
-        match r {
-            Ok(pose) => poses.push(Some(pose)),
-            Err(e) => {
-                poses.push(None);
-                missing.push((t, e));
+            None => {
+                first_absent.get_or_insert(m);
             }
         }
     }
-    SegmentFrames { poses, missing }
+    if scratch.present.len() < 3 {
+        return Err(match first_absent {
+            Some(m) if k == 3 => MissingReason::MarkerMissing(m),
+            _ => MissingReason::TooFewClusterMarkers(scratch.present.len()),
+        });
+    }
+    kabsch(&reference.shape, &scratch.p, &scratch.present)
 }
 
-/// Which Step-1 method a segment uses, resolved against a trial.
-#[derive(Debug, Clone, PartialEq)]
-pub(crate) enum ResolvedFrame {
-    Triad(Box<[PointIdx; 3]>),
-    Cluster(ClusterReference),
-}
-
-impl ResolvedFrame {
-    pub(crate) fn frames(&self, trial: &Trial) -> SegmentFrames {
-        match self {
-            ResolvedFrame::Triad(p) => triad_frames(trial, p),
-            ResolvedFrame::Cluster(r) => cluster_frames(trial, r),
-        }
-    }
-
-    pub(crate) fn method(&self) -> &'static str {
-        match self {
-            ResolvedFrame::Triad(_) => "triad",
-            ResolvedFrame::Cluster(_) => "cluster",
-        }
-    }
-}
-
-/// Resolves a triad's points (`joint(NAME)` to `model`'s regression of that joint); `Err`
-/// lists absent marker names.
-pub(crate) fn resolve_triad(
-    method: &FrameMethod,
-    trial: &Trial,
-    model: &Model,
-) -> Option<Result<[PointIdx; 3], Vec<String>>> {
-    let FrameMethod::Triad(points) = method else {
-        return None;
-    };
-    let mut absent = Vec::new();
-    let mut out = Vec::new();
-    for p in points {
-        match PointIdx::resolve_in(p, trial, model) {
-            Ok(i) => out.push(i),
-            Err(m) => absent.push(m),
-        }
-    }
-    Some(if absent.is_empty() {
-        let [a, b, c]: [PointIdx; 3] = out.try_into().ok()?;
-        Ok([a, b, c])
-    } else {
-        Err(absent)
-    })
+/// Working memory of [`cluster_pose`], so that fitting a cluster in every frame of a trial
+/// allocates once.
+#[derive(Debug, Clone, Default)]
+pub struct ClusterScratch {
+    p: Vec<Vector3<f64>>,
+    present: Vec<usize>,
 }
 
 #[cfg(test)]

@@ -1,18 +1,24 @@
 //! The estimation core: the paper's posture estimation (Steps 1–2) and its validation.
 //!
-//! - [`frames`]: Step 1, the tentative frame of every segment in every frame (the paper's
-//!   triad, or a least-squares cluster fit);
-//! - [`joints`]: Step 2, the constant joint vectors `r_un`, `r_ln` of Eq. 3 by SVD, with
-//!   diagnostics and the handling of undetermined directions;
+//! - [`fit`](mod@fit): the whole fit, [`fit()`], and what it finds ([`Fit`]), with its
+//!   [`options`], [`error`]s and [`warning`]s;
+//! - [`resolve`]: matching a model to a trial (its tree, its markers, each segment's Step-1
+//!   method resolved to marker indices);
+//! - [`points`]: model points (markers, midpoints, regression centres) evaluated per frame;
+//! - [`frames`]: Step 1 in one frame, the tentative frame of a segment (the paper's triad, or
+//!   a least-squares cluster fit);
+//! - [`tentative`]: Step 1 over a trial, for one segment or every segment of a model;
+//! - [`joints`]: Step 2 for one joint, the constant joint vectors `r_un`, `r_ln` of Eq. 3 from
+//!   its sums, with diagnostics and the handling of undetermined directions;
+//! - [`joint_geometry`]: Step 2 over a model, with its warnings;
 //! - [`chain`]: the connected chain of Eq. 4–6 (link poses, segment lengths, joint centres);
 //! - [`anatomy`]: Step 3, anatomical frames and the [`Kinematics`] over them;
 //! - [`angles`]: joint angles of anatomical frames, clinical names and signs;
 //! - [`calibration`]: static calibration of landmarks (CAST) and their reconstruction;
 //! - [`regression`]: Bell and Harrington hip-centre regressions;
-//! - [`vmarkers`]: validation by virtual markers (Eq. 8);
+//! - [`vmarkers`]: validation by virtual markers (Eq. 8), summarised by [`stats`];
 //! - [`triad_check`]: how well-conditioned each triad is on a trial's markers;
-//! - [`euler`]: Euler angles of postures (x-y-z, z-x-y);
-//! - [`fit`](mod@fit): the pipeline, [`fit()`].
+//! - [`euler`]: Euler angles of postures (x-y-z, z-x-y).
 //!
 //! Everything here is plain functions of plain data: no I/O, no file formats. Positions are in
 //! metres in the global (lab) frame unless a doc comment says otherwise.
@@ -21,13 +27,21 @@ pub mod anatomy;
 pub mod angles;
 pub mod calibration;
 pub mod chain;
+pub mod error;
 pub mod euler;
 pub mod fit;
 pub mod frames;
+pub mod joint_geometry;
 pub mod joints;
+pub mod options;
+pub mod points;
 pub mod regression;
+pub mod resolve;
+pub mod stats;
+pub mod tentative;
 pub mod triad_check;
 pub mod vmarkers;
+pub mod warning;
 
 pub use anatomy::{
     anatomical_kinematics, AnatomicalSegment, AnatomyError, AnatomyOptions, FrameKind, Kinematics,
@@ -37,10 +51,16 @@ pub use angles::JointAngles;
 pub use calibration::{
     calibrate, CalibrationError, CalibrationOptions, Reconstruction, StaticCalibration,
 };
+pub use error::FitError;
 pub use euler::{EulerAngles, Sequence};
-pub use fit::{fit, Fit, FitError, FitOptions, JointFit, MissingRun, SegmentFit, Warning};
+pub use fit::{fit, Fit, JointFit, MissingRun, SegmentFit};
 pub use frames::{MissingReason, Pose, SegmentFrames};
+pub use joint_geometry::joint_geometry;
 pub use joints::JointSolution;
 pub use linkfit_data::model::FrameChoice;
-pub use triad_check::{triad_conditions, TriadCondition};
-pub use vmarkers::{ErrorStats, VMarker};
+pub use options::FitOptions;
+pub use stats::ErrorStats;
+pub use tentative::{segment_frames, tentative_frames, TentativeFrameDef, TentativeFrames};
+pub use triad_check::{triad_conditions, TriadCondition, FRAGILE_TRIAD_M};
+pub use vmarkers::VMarker;
+pub use warning::Warning;

@@ -6,9 +6,20 @@
 
 use nalgebra::Vector3;
 
-use super::frames::PointIdx;
-use linkfit_data::model::{FrameMethod, Model};
+use super::frames::triangle_shape;
+use super::points::PointIdx;
+use super::warning::Warning;
+use linkfit_data::model::{FrameMethod, Model, Point};
 use linkfit_data::trial::Trial;
+
+/// The one threshold (m) of the fragile-triad check, used by the fit
+/// ([`super::FitOptions::fragile_triad_m`]) and the model check ([`triad_conditions`]): a triad is fragile when its mean triangle's
+/// incenter lies closer than this to its centroid (x' is the direction between the two) or its
+/// smallest altitude is below it (z' is the normal of a nearly flat triangle). 10 mm: with 1 mm
+/// marker noise, the direction between two points 10 mm apart swings by a few degrees, which
+/// moves a joint centre 10 cm from the origin by about 5 mm; the paper's pelvis triad (about
+/// 8 mm) is below it, every other triad of the paper's model (over 30 mm) far above.
+pub const FRAGILE_TRIAD_M: f64 = 0.01;
 
 /// How well-conditioned a segment's triad is on a trial's markers.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -35,8 +46,8 @@ pub struct TriadCondition {
 
 /// The conditioning of every triad of `model` on `trial` (whose labels must already be the
 /// model's marker names), from up to 2000 frames spread evenly over the trial. Whether a triad
-/// is fragile is decided by the fit's own check ([`crate::estimate::fit::fragile_triad`], one
-/// threshold: [`crate::estimate::fit::FRAGILE_TRIAD_M`], incenter–centroid distance or smallest
+/// is fragile is decided by the fit's own check ([`fragile_triad`], one
+/// threshold: [`FRAGILE_TRIAD_M`], incenter–centroid distance or smallest
 /// altitude of the mean triangle), so the model check and the fit always agree; the other
 /// fields describe the triangle. A triad whose points never exist together gets a warning
 /// saying so. Segments with a cluster frame are not listed.
@@ -123,13 +134,8 @@ pub fn triad_conditions(model: &Model, trial: &Trial) -> Vec<TriadCondition> {
         let d = d_sum / count as f64;
         let ang = ang_sum / count as f64;
         let tilt = (1e-3 * (2.0f64 / 3.0).sqrt()).atan2(d).to_degrees();
-        let warning = crate::estimate::fit::fragile_triad(
-            trial,
-            &s.name,
-            points,
-            crate::estimate::fit::FRAGILE_TRIAD_M,
-        )
-        .map(|w| format!("{w} (1 mm of marker noise tilts x' by about {tilt:.1} deg)"));
+        let warning = fragile_triad(trial, &s.name, points, FRAGILE_TRIAD_M)
+            .map(|w| format!("{w} (1 mm of marker noise tilts x' by about {tilt:.1} deg)"));
         out.push(TriadCondition {
             segment: s.name.clone(),
             frames: count,
@@ -141,4 +147,59 @@ pub fn triad_conditions(model: &Model, trial: &Trial) -> Vec<TriadCondition> {
         });
     }
     out
+}
+
+/// The fragile-triad check of one segment's triad `points` on `trial` (labels already the
+/// model's names): a [`Warning::FragileTriad`] when the mean triangle (mean side lengths over
+/// up to 2000 evenly spread frames where its points are present) has its incenter closer than
+/// `threshold_m` to its centroid or its smallest altitude below it (see [`FRAGILE_TRIAD_M`]).
+/// `None` when the triad is sound, or when its points never exist together or are not in the
+/// trial (the fit reports those as missing frames or absent markers).
+pub fn fragile_triad(
+    trial: &Trial,
+    segment: &str,
+    points: &[Point; 3],
+    threshold_m: f64,
+) -> Option<Warning> {
+    let [a, b, c] = points;
+    let resolved = [
+        PointIdx::resolve(a, trial).ok()?,
+        PointIdx::resolve(b, trial).ok()?,
+        PointIdx::resolve(c, trial).ok()?,
+    ];
+    triad_check(trial, segment, &resolved, threshold_m)
+}
+
+/// [`fragile_triad`] on resolved points.
+pub(crate) fn triad_check(
+    trial: &Trial,
+    segment: &str,
+    points: &[PointIdx; 3],
+    threshold_m: f64,
+) -> Option<Warning> {
+    let n = trial.markers.n_markers();
+    let raw = trial.markers.raw_metres();
+    let step = trial.n_frames().div_ceil(2000).max(1);
+    let (mut sa, mut sb, mut sc, mut k) = (0.0, 0.0, 0.0, 0usize);
+    for t in (0..trial.n_frames()).step_by(step) {
+        let f = &raw[t * n..(t + 1) * n];
+        if let (Ok(p1), Ok(p2), Ok(p3)) = (points[0].eval(f), points[1].eval(f), points[2].eval(f))
+        {
+            sa += (p2 - p3).norm();
+            sb += (p1 - p3).norm();
+            sc += (p1 - p2).norm();
+            k += 1;
+        }
+    }
+    if k == 0 {
+        return None;
+    }
+    let k = k as f64;
+    let shape = triangle_shape(sa / k, sb / k, sc / k);
+    let (ic, alt) = shape.map_or((0.0, 0.0), |s| (s.incenter_centroid_m, s.min_altitude_m));
+    (ic < threshold_m || alt < threshold_m).then(|| Warning::FragileTriad {
+        segment: segment.to_string(),
+        incenter_centroid_m: ic,
+        min_altitude_m: alt,
+    })
 }

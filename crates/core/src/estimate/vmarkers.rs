@@ -6,75 +6,14 @@
 //! marker and per segment (mean, variance, SD, RMS, max), and kept as a time series.
 
 use nalgebra::Vector3;
+use rayon::prelude::*;
 
-use super::frames::{sample, SegmentFrames};
+use super::fit::SegmentFit;
+use super::frames::SegmentFrames;
+use super::points::sample;
+use super::stats::ErrorStats;
+use linkfit_data::model::Model;
 use linkfit_data::trial::Trial;
-
-/// Summary statistics of a distance (m) over frames.
-#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
-pub struct ErrorStats {
-    /// Frames counted.
-    pub frames: usize,
-    /// Mean (m).
-    pub mean_m: f64,
-    /// Variance (m², population: divided by the frames counted).
-    pub variance_m2: f64,
-    /// Standard deviation (m), the square root of the variance.
-    pub sd_m: f64,
-    /// Root mean square (m).
-    pub rms_m: f64,
-    /// Maximum (m).
-    pub max_m: f64,
-}
-
-impl ErrorStats {
-    /// Statistics of the present values.
-    pub fn of(values: impl IntoIterator<Item = f64>) -> ErrorStats {
-        let (mut n, mut s, mut s2, mut mx) = (0usize, 0.0, 0.0, 0.0f64);
-        for v in values {
-            n += 1;
-            s += v;
-            s2 += v * v;
-            mx = mx.max(v);
-        }
-        if n == 0 {
-            return ErrorStats::default();
-        }
-        let mean = s / n as f64;
-        let ms = s2 / n as f64;
-        let var = (ms - mean * mean).max(0.0);
-        ErrorStats {
-            frames: n,
-            mean_m: mean,
-            variance_m2: var,
-            sd_m: var.sqrt(),
-            rms_m: ms.sqrt(),
-            max_m: mx,
-        }
-    }
-
-    /// Statistics of the finite values of `values` (in m); all zero when there is none.
-    pub fn from_values(values: &[Option<f64>]) -> ErrorStats {
-        let finite = || values.iter().flatten().copied().filter(|v| v.is_finite());
-        let n = finite().count();
-        if n == 0 {
-            return ErrorStats::default();
-        }
-        let nf = n as f64;
-        let mean = finite().sum::<f64>() / nf;
-        let variance = finite().map(|v| (v - mean) * (v - mean)).sum::<f64>() / nf;
-        let rms = (finite().map(|v| v * v).sum::<f64>() / nf).sqrt();
-        let max = finite().fold(f64::NEG_INFINITY, f64::max);
-        ErrorStats {
-            frames: n,
-            mean_m: mean,
-            variance_m2: variance,
-            sd_m: variance.sqrt(),
-            rms_m: rms,
-            max_m: max,
-        }
-    }
-}
 
 /// The v-marker of one real marker.
 #[derive(Debug, Clone, PartialEq)]
@@ -97,7 +36,7 @@ impl VMarker {
     /// The v-marker's global position (m) in frame `t`, given the link poses of its segment.
     pub fn position(&self, link: &SegmentFrames, t: usize) -> Option<Vector3<f64>> {
         let v = self.local?;
-        link.poses.get(t)?.as_ref().map(|p| p.transform(&v))
+        link.pose(t).map(|p| p.transform(&v))
     }
 }
 
@@ -108,7 +47,7 @@ pub fn vmarker(trial: &Trial, marker: usize, segment: usize, link: &SegmentFrame
     let label = trial.markers.labels()[marker].clone();
     let mut sum = Vector3::zeros();
     let mut count = 0usize;
-    for (t, pose) in link.poses.iter().enumerate() {
+    for (t, pose) in link.iter().enumerate() {
         if let (Some(p), Some(m)) = (pose, sample(&raw[t * n..(t + 1) * n], marker)) {
             sum += p.local(&m);
             count += 1;
@@ -119,18 +58,17 @@ pub fn vmarker(trial: &Trial, marker: usize, segment: usize, link: &SegmentFrame
             label,
             segment,
             local: None,
-            errors: vec![None; link.poses.len()],
+            errors: vec![None; link.len()],
             stats: ErrorStats::default(),
         };
     }
     let v = sum / count as f64;
     let errors: Vec<Option<f64>> = link
-        .poses
         .iter()
         .enumerate()
         .map(|(t, pose)| {
             let m = sample(&raw[t * n..(t + 1) * n], marker)?;
-            pose.as_ref().map(|p| (m - p.transform(&v)).norm())
+            pose.map(|p| (m - p.transform(&v)).norm())
         })
         .collect();
     let stats = ErrorStats::of(errors.iter().flatten().copied());
@@ -150,6 +88,35 @@ pub fn pooled(vmarkers: &[&VMarker]) -> ErrorStats {
             .iter()
             .flat_map(|v| v.errors.iter().flatten().copied()),
     )
+}
+
+/// V-markers of every marker of every segment, and per-segment pooled statistics.
+pub fn compute_vmarkers(
+    trial: &Trial,
+    model: &Model,
+    segments: &[SegmentFit],
+    parallel: bool,
+) -> (Vec<VMarker>, Vec<ErrorStats>) {
+    let jobs: Vec<(usize, usize)> = model
+        .segments
+        .iter()
+        .enumerate()
+        .flat_map(|(s, seg)| {
+            seg.markers
+                .iter()
+                .filter_map(move |m| trial.markers.index_of(m).map(|i| (s, i)))
+        })
+        .collect();
+    let one = |&(s, i): &(usize, usize)| vmarker(trial, i, s, &segments[s].link);
+    let vms: Vec<VMarker> = if parallel {
+        jobs.par_iter().map(one).collect()
+    } else {
+        jobs.iter().map(one).collect()
+    };
+    let stats = (0..model.segments.len())
+        .map(|s| pooled(&vms.iter().filter(|v| v.segment == s).collect::<Vec<_>>()))
+        .collect();
+    (vms, stats)
 }
 
 #[cfg(test)]
@@ -187,13 +154,12 @@ mod tests {
         );
         let link = SegmentFrames {
             poses: vec![
-                Some(Pose {
+                Ok(Pose {
                     origin: Vector3::zeros(),
                     rotation: Matrix3::identity(),
                 });
                 frames
             ],
-            missing: vec![],
         };
         let v = vmarker(&trial, 0, 0, &link);
         assert!((v.local.unwrap() - Vector3::new(0.1, 0.0, 0.0)).norm() < 1e-15);

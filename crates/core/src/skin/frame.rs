@@ -3,7 +3,7 @@
 //! A [`FrameDef`] is a segment's Step-1 frame resolved against a trial's markers: the paper's
 //! triad over three points (each a marker or a midpoint of markers) or the least-squares
 //! cluster fit of four or more markers to a reference shape. Its [`FrameDef::pose`] is the
-//! pipeline's own computation (the triad pose and [`kabsch`]) on one frame's markers, so that a
+//! pipeline's own computation ([`TentativeFrameDef::pose`]) on one frame's markers, so that a
 //! displaced marker enters the posture exactly as it would in a fit.
 //!
 //! A [`LocalFrame`] is the segment's local frame: `A_local(t) = A'(t) R`, with `A'(t)` the
@@ -16,8 +16,10 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::error::SkinError;
 use crate::estimate::frames::{
-    kabsch, sample, triad_pose, ClusterReference, MissingReason, PointIdx, Pose, SegmentFrames,
+    ClusterReference, ClusterScratch, MissingReason, Pose, SegmentFrames,
 };
+use crate::estimate::points::PointIdx;
+use crate::estimate::tentative::TentativeFrameDef;
 use crate::estimate::{FrameKind, Kinematics};
 use linkfit_data::model::{FrameMethod, Model, Point};
 use linkfit_data::trial::Trial;
@@ -25,19 +27,13 @@ use linkfit_data::trial::Trial;
 /// A segment's Step-1 frame over a trial's markers (positions in metres, global frame).
 #[derive(Debug, Clone, PartialEq)]
 pub struct FrameDef {
-    kind: Kind,
+    def: TentativeFrameDef,
     /// Trial indices of every marker the frame depends on, each once, in order of appearance.
     markers: Vec<usize>,
     /// Their labels (model names).
     labels: Vec<String>,
     /// `triad(GT, LE, ME)`, `cluster(TT, HF, LM, MM)`.
     description: String,
-}
-
-#[derive(Debug, Clone, PartialEq)]
-enum Kind {
-    Triad(Box<[PointIdx; 3]>),
-    Cluster(ClusterReference),
 }
 
 impl FrameDef {
@@ -134,7 +130,7 @@ impl FrameDef {
             .map(|&i| trial.markers.labels()[i].clone())
             .collect();
         Ok(FrameDef {
-            kind: Kind::Triad(Box::new([a, b, c])),
+            def: TentativeFrameDef::of_points([a, b, c]),
             markers,
             labels,
             description: format!("triad({}, {}, {})", points[0], points[1], points[2]),
@@ -179,7 +175,7 @@ impl FrameDef {
                 ),
             })?;
         Ok(FrameDef {
-            kind: Kind::Cluster(reference),
+            def: TentativeFrameDef::cluster(reference),
             markers,
             labels: names.to_vec(),
             description: format!("cluster({})", names.join(", ")),
@@ -203,51 +199,20 @@ impl FrameDef {
 
     /// `triad` or `cluster`.
     pub fn method(&self) -> &'static str {
-        match self.kind {
-            Kind::Triad(_) => "triad",
-            Kind::Cluster(_) => "cluster",
-        }
+        self.def.method().as_str()
     }
 
     /// The tentative frame (global, metres) from one frame's markers: `frame[i]` is marker `i`
     /// of the trial, NaN components marking a missing sample (the layout of
     /// [`linkfit_data::trial::Markers::raw_metres`]). The computation is the pipeline's (Step 1).
     pub fn pose(&self, frame: &[[f64; 3]]) -> Result<Pose, MissingReason> {
-        match &self.kind {
-            Kind::Triad(points) => triad_pose(points, frame),
-            Kind::Cluster(reference) => {
-                let mut p = Vec::with_capacity(reference.markers.len());
-                let mut present = Vec::with_capacity(reference.markers.len());
-                let mut first_absent = None;
-                for (j, &m) in reference.markers.iter().enumerate() {
-                    match sample(frame, m) {
-                        Some(v) => {
-                            p.push(v);
-                            present.push(j);
-                        }
-                        None => {
-                            p.push(Vector3::zeros());
-                            first_absent.get_or_insert(m);
-                        }
-                    }
-                }
-                if present.len() < 3 {
-                    return Err(match first_absent {
-                        Some(m) if reference.markers.len() == 3 => MissingReason::MarkerMissing(m),
-                        _ => MissingReason::TooFewClusterMarkers(present.len()),
-                    });
-                }
-                kabsch(&reference.shape, &p, &present)
-            }
-        }
+        self.def.pose(frame, &mut ClusterScratch::default())
     }
 
     /// The three points of a triad (global, metres) in one frame's markers, or `None` for a
     /// cluster or when a marker is missing.
     pub fn triad_points(&self, frame: &[[f64; 3]]) -> Option<[Vector3<f64>; 3]> {
-        let Kind::Triad(points) = &self.kind else {
-            return None;
-        };
+        let points = self.def.triad_points()?;
         Some([
             points[0].eval(frame).ok()?,
             points[1].eval(frame).ok()?,
@@ -257,22 +222,7 @@ impl FrameDef {
 
     /// The tentative frames over the whole trial.
     pub fn poses(&self, trial: &Trial) -> SegmentFrames {
-        let n = trial.markers.n_markers();
-        let mut poses = Vec::with_capacity(trial.n_frames());
-        let mut missing = Vec::new();
-        if n == 0 {
-            return SegmentFrames { poses, missing };
-        }
-        for (t, frame) in trial.markers.raw_metres().chunks_exact(n).enumerate() {
-            match self.pose(frame) {
-                Ok(p) => poses.push(Some(p)),
-                Err(e) => {
-                    poses.push(None);
-                    missing.push((t, e));
-                }
-            }
-        }
-        SegmentFrames { poses, missing }
+        self.def.frames(trial)
     }
 }
 
@@ -375,13 +325,11 @@ pub fn local_frame_for(
     }
     let target: Vec<Option<Matrix3<f64>>> = reference
         .poses(trial)
-        .poses
         .iter()
         .map(|p| p.map(|p| reference_local.posture(&p.rotation)))
         .collect();
     let own: Vec<Option<Matrix3<f64>>> = def
         .poses(trial)
-        .poses
         .iter()
         .map(|p| p.map(|p| p.rotation))
         .collect();

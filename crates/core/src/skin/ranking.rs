@@ -141,7 +141,6 @@ pub fn rank_segment(
     let segment = &model.segments[seg];
     let reference: Vec<Option<Matrix3<f64>>> = model_def
         .poses(trial)
-        .poses
         .iter()
         .map(|p| p.map(|p| local.posture(&p.rotation)))
         .collect();
@@ -200,7 +199,6 @@ pub fn rank_segment(
         } else {
             let own: Vec<Option<Matrix3<f64>>> = def
                 .poses(trial)
-                .poses
                 .iter()
                 .map(|p| p.map(|p| p.rotation))
                 .collect();

@@ -288,7 +288,7 @@ pub fn analyse(
     let (bases, near_singular_frames) = bases(trial, def, local);
     let present = bases.iter().filter(|b| b.is_some()).count();
     if present == 0 {
-        let reason = def.poses(trial).missing.first().map_or_else(
+        let reason = def.poses(trial).missing().next().map_or_else(
             || "no frames".into(),
             |(_, r)| r.describe(trial.markers.labels()),
         );
@@ -371,7 +371,6 @@ fn bases(trial: &Trial, def: &FrameDef, local: &LocalFrame) -> (Vec<Option<Base>
     let mut near = 0;
     let bases = def
         .poses(trial)
-        .poses
         .iter()
         .map(|p| {
             p.map(|p| {

@@ -139,13 +139,13 @@ impl<'a> AngleSource<'a> {
                 .iter()
                 .map(|j| {
                     let (pa, ch) = (
-                        &self.fit.segments[j.parent].link.poses,
-                        &self.fit.segments[j.child].link.poses,
+                        &self.fit.segments[j.parent].link,
+                        &self.fit.segments[j.child].link,
                     );
                     euler_track(
                         &j.name,
                         Sequence::Xyz,
-                        pa.iter().zip(ch).map(|(u, l)| match (u, l) {
+                        pa.iter().zip(ch.iter()).map(|(u, l)| match (u, l) {
                             (Some(u), Some(l)) => Some(u.rotation.tr_mul(&l.rotation)),
                             _ => None,
                         }),
@@ -166,7 +166,7 @@ impl<'a> AngleSource<'a> {
                     euler_track(
                         &s.name,
                         k.sequence,
-                        s.poses.poses.iter().map(|p| p.map(|p| p.rotation)),
+                        s.poses.iter().map(|p| p.map(|p| p.rotation)),
                     )
                 })
                 .collect(),
@@ -178,7 +178,7 @@ impl<'a> AngleSource<'a> {
                     euler_track(
                         &s.name,
                         Sequence::Xyz,
-                        s.link.poses.iter().map(|p| p.map(|p| p.rotation)),
+                        s.link.iter().map(|p| p.map(|p| p.rotation)),
                     )
                 })
                 .collect(),

@@ -110,7 +110,7 @@ pub fn detect_up(fit: &Fit) -> Up {
     let mut d = Vector3::zeros();
     let mut k = 0usize;
     for t in (0..fit.n_frames).step_by(step) {
-        let Some(o) = fit.segments[root].link.poses[t].map(|p| p.origin) else {
+        let Some(o) = fit.segments[root].link.pose(t).map(|p| p.origin) else {
             continue;
         };
         for j in &fit.joints {
@@ -339,21 +339,11 @@ fn channels(
     c: &Matrix3<f64>,
     scale: f64,
 ) -> Option<([f64; 3], Vector3<f64>)> {
-    let pose = fit.segments[n.segment]
-        .link
-        .poses
-        .get(t)
-        .copied()
-        .flatten()?;
+    let pose = fit.segments[n.segment].link.pose(t)?;
     let (r, p) = match n.proximal {
         None => (c * pose.rotation, c * pose.origin * scale),
         Some(j) => {
-            let parent = fit.segments[fit.joints[j].parent]
-                .link
-                .poses
-                .get(t)
-                .copied()
-                .flatten()?;
+            let parent = fit.segments[fit.joints[j].parent].link.pose(t)?;
             (parent.rotation.tr_mul(&pose.rotation), Vector3::zeros())
         }
     };

@@ -107,7 +107,7 @@ pub fn filled_pose_frames(fit: &Fit, model: &Model, report: &ConditionReport) ->
     }
     for (s, flags) in out.iter_mut().enumerate() {
         for (f, pose) in flags.iter_mut().zip(&fit.segments[s].link.poses) {
-            *f &= pose.is_some();
+            *f &= pose.is_ok();
         }
     }
     out

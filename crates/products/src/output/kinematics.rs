@@ -76,7 +76,10 @@ pub fn kinematics_angles_csv(
         buf.push(b',');
         push_fixed(&mut buf, fit.time_s(t), 6);
         for s in &kin.segments {
-            let e = s.poses.poses[t].map(|p| EulerAngles::of(&p.rotation, kin.sequence));
+            let e = s
+                .poses
+                .pose(t)
+                .map(|p| EulerAngles::of(&p.rotation, kin.sequence));
             push3(&mut buf, e.map(|e| [e.phi, e.theta, e.psi]));
         }
         for j in &kin.joints {

@@ -17,7 +17,6 @@ pub fn near_singular_counts(fit: &Fit) -> Vec<(String, usize)> {
     for s in &fit.segments {
         let c = s
             .link
-            .poses
             .iter()
             .flatten()
             .filter(|p| EulerAngles::of(&p.rotation, Sequence::Xyz).near_singular)
@@ -25,11 +24,11 @@ pub fn near_singular_counts(fit: &Fit) -> Vec<(String, usize)> {
         out.push((s.name.clone(), c));
     }
     for j in &fit.joints {
-        let pa = &fit.segments[j.parent].link.poses;
-        let ch = &fit.segments[j.child].link.poses;
+        let pa = &fit.segments[j.parent].link;
+        let ch = &fit.segments[j.child].link;
         let c = pa
             .iter()
-            .zip(ch)
+            .zip(ch.iter())
             .filter(|(u, l)| match (u, l) {
                 (Some(u), Some(l)) => {
                     EulerAngles::of(&u.rotation.tr_mul(&l.rotation), Sequence::Xyz).near_singular

@@ -44,7 +44,7 @@ pub fn poses_csv(fit: &Fit, w: &mut impl Write) -> std::io::Result<()> {
     for t in 0..fit.n_frames {
         push_frame_time(&mut buf, fit, t);
         for s in &fit.segments {
-            match &s.link.poses[t] {
+            match s.link.pose(t) {
                 Some(p) => {
                     for k in 0..3 {
                         buf.push(b',');
@@ -94,11 +94,11 @@ pub fn angles_csv(fit: &Fit, w: &mut impl Write) -> std::io::Result<()> {
         let segs = fit
             .segments
             .iter()
-            .map(|s| s.link.poses[t].map(|p| p.rotation));
+            .map(|s| s.link.pose(t).map(|p| p.rotation));
         let joints = fit.joints.iter().map(|j| {
             match (
-                fit.segments[j.parent].link.poses[t],
-                fit.segments[j.child].link.poses[t],
+                fit.segments[j.parent].link.pose(t),
+                fit.segments[j.child].link.pose(t),
             ) {
                 (Some(u), Some(l)) => Some(u.rotation.tr_mul(&l.rotation)),
                 _ => None,

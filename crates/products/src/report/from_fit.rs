@@ -196,7 +196,7 @@ impl ReportData {
             .zip(frames)
             .map(|(s, f)| LinkPoseSeries {
                 segment: s.name.clone(),
-                poses: f.poses.iter().map(|p| p.as_ref().map(link_pose)).collect(),
+                poses: f.iter().map(|p| p.map(link_pose)).collect(),
             })
             .collect();
         let source = AngleSource::new(fit, kinematics);
@@ -228,14 +228,11 @@ impl ReportData {
             .segments
             .iter()
             .flat_map(|s| {
-                s.link
-                    .missing
-                    .iter()
-                    .map(|&(frame, reason)| UnestimatedFrame {
-                        segment: s.name.clone(),
-                        frame,
-                        reason: reason.describe(&fit.labels),
-                    })
+                s.link.missing().map(|(frame, reason)| UnestimatedFrame {
+                    segment: s.name.clone(),
+                    frame,
+                    reason: reason.describe(&fit.labels),
+                })
             })
             .collect();
         d
