@@ -15,83 +15,145 @@ use toml::Spanned;
 
 use super::file::{
     line_col, parse_point, parse_point_or_joint, valid_marker_name, AnatomicalFile, AxisFile,
-    JointFile, ModelFile,
+    JointFile, ModelFile, SegmentFile,
 };
 use super::{
     AnatomicalFrameDef, Axis, AxisDef, FrameMethod, HipRegression, Joint, JointKind, Model,
     ModelError, Point, RegressionMethod, Segment, Side,
 };
 
-/// Builds a [`Model`] from a parsed file, checking everything (see [`crate::model::file`]).
-pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model, ModelError> {
-    let model_name = file.name.get_ref().trim().to_string();
-    let err = |span: Option<std::ops::Range<usize>>, msg: String| ModelError::InvalidFile {
-        path: origin.to_path_buf(),
-        model: model_name.clone(),
-        line: span.map(|s| line_col(text, s.start).0),
-        msg,
-    };
-    let line_of = |span: std::ops::Range<usize>| line_col(text, span.start).0;
+/// Where a model file's errors point: its path, its text (for line numbers) and the model's
+/// name.
+struct Source<'a> {
+    origin: &'a Path,
+    text: &'a str,
+    model: String,
+}
 
-    if model_name.is_empty() {
-        return Err(err(
-            Some(file.name.span()),
-            "the model's name is empty".into(),
-        ));
+type Span = std::ops::Range<usize>;
+
+impl Source<'_> {
+    /// The error `msg` at `span` (its line) of the file.
+    fn err(&self, span: Option<Span>, msg: String) -> ModelError {
+        ModelError::InvalidFile {
+            path: self.origin.to_path_buf(),
+            model: self.model.clone(),
+            line: span.map(|s| self.line_of(s)),
+            msg,
+        }
+    }
+
+    /// The 1-based line of `span`'s start.
+    fn line_of(&self, span: Span) -> usize {
+        line_col(self.text, span.start).0
+    }
+}
+
+/// Builds a [`Model`] from a parsed file, checking everything (see [`crate::model::file`]):
+/// names, markers and landmarks, frames, the tree, the joints, then the points that need the
+/// final joints (a triad's `joint(NAME)`, anatomical frames).
+pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model, ModelError> {
+    let src = Source {
+        origin,
+        text,
+        model: file.name.get_ref().trim().to_string(),
+    };
+    if src.model.is_empty() {
+        return Err(src.err(Some(file.name.span()), "the model's name is empty".into()));
     }
     if file.segments.is_empty() {
-        return Err(err(None, "no segments (add [[segment]] tables)".into()));
+        return Err(src.err(None, "no segments (add [[segment]] tables)".into()));
     }
+    let index = segment_index(file, &src)?;
+    let marker_home = marker_homes(file, &src)?;
+    let point_home = landmark_homes(file, &marker_home, &src)?;
+    let frames = frame_methods(file, &marker_home, &src)?;
+    let parent = parents(file, &index, &src)?;
+    let file_joints = joints_of_file(file, &index, &parent, &point_home, &src)?;
+    let order = parents_first(&parent);
+    let (mut segments, joints) = assemble(file, &order, &parent, frames, &file_joints, &src)?;
+    check_triad_joints(file, &order, &segments, &joints, &src)?;
+    for (new, &old) in order.iter().enumerate() {
+        let s = &file.segments[old];
+        let Some(a) = &s.anatomical else { continue };
+        let def = anatomical_frame(a.get_ref(), new, &segments, &joints).map_err(|m| {
+            src.err(
+                Some(a.span()),
+                format!("segment {}: anatomical frame: {m}", s.name.get_ref()),
+            )
+        })?;
+        segments[new].anatomical = Some(def);
+    }
+    Ok(Model {
+        name: src.model.clone(),
+        description: file.description.trim().to_string(),
+        segments,
+        joints,
+    })
+}
 
-    // Segment names.
+/// Segment names: valid and unique. Their index in the file, by name.
+fn segment_index<'f>(
+    file: &'f ModelFile,
+    src: &Source,
+) -> Result<HashMap<&'f str, usize>, ModelError> {
     let mut index: HashMap<&str, usize> = HashMap::new();
     for (i, s) in file.segments.iter().enumerate() {
         let name = s.name.get_ref().as_str();
         if !valid_marker_name(name) {
-            return Err(err(
+            return Err(src.err(
                 Some(s.name.span()),
                 format!("segment name {name:?} is empty, has surrounding spaces, or contains `(`, `)` or `,`"),
             ));
         }
         if let Some(&j) = index.get(name) {
-            return Err(err(
+            return Err(src.err(
                 Some(s.name.span()),
                 format!(
                     "segment {name:?} is defined twice (lines {} and {})",
-                    line_of(file.segments[j].name.span()),
-                    line_of(s.name.span())
+                    src.line_of(file.segments[j].name.span()),
+                    src.line_of(s.name.span())
                 ),
             ));
         }
         index.insert(name, i);
     }
-    let all_segments = || {
-        file.segments
-            .iter()
-            .map(|s| s.name.get_ref().as_str())
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
+    Ok(index)
+}
 
-    // Markers: valid, unique within the segment, on one segment only.
+/// The file's segment names, comma separated, for messages.
+fn all_segments(file: &ModelFile) -> String {
+    file.segments
+        .iter()
+        .map(|s| s.name.get_ref().as_str())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Markers: valid, unique within the segment, on one segment only. The segment (file index) of
+/// every marker, by name.
+fn marker_homes<'f>(
+    file: &'f ModelFile,
+    src: &Source,
+) -> Result<HashMap<&'f str, usize>, ModelError> {
     let mut marker_home: HashMap<&str, usize> = HashMap::new();
     for (i, s) in file.segments.iter().enumerate() {
         let seg = s.name.get_ref();
         for (k, m) in s.markers.get_ref().iter().enumerate() {
             if !valid_marker_name(m) {
-                return Err(err(
+                return Err(src.err(
                     Some(s.markers.span()),
                     format!("segment {seg}: marker name {m:?} is empty, has surrounding spaces, or contains `(`, `)` or `,`"),
                 ));
             }
             if s.markers.get_ref()[..k].contains(m) {
-                return Err(err(
+                return Err(src.err(
                     Some(s.markers.span()),
                     format!("segment {seg}: marker {m:?} is listed twice"),
                 ));
             }
             if let Some(&j) = marker_home.get(m.as_str()) {
-                return Err(err(
+                return Err(src.err(
                     Some(s.markers.span()),
                     format!(
                         "marker {m:?} is on two segments, {} and {seg} (a marker moves with one segment only)",
@@ -102,21 +164,29 @@ pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model
             marker_home.insert(m, i);
         }
     }
+    Ok(marker_home)
+}
 
-    // Landmarks: valid, unique, on one segment only, never also a marker.
-    let mut point_home: HashMap<&str, usize> = marker_home.clone();
+/// Landmarks: valid, unique, on one segment only, never also a marker. The segment (file index)
+/// of every marker and landmark, by name.
+fn landmark_homes<'f>(
+    file: &'f ModelFile,
+    marker_home: &HashMap<&'f str, usize>,
+    src: &Source,
+) -> Result<HashMap<&'f str, usize>, ModelError> {
+    let mut point_home = marker_home.clone();
     for (i, s) in file.segments.iter().enumerate() {
         let seg = s.name.get_ref();
         let Some(lm) = &s.landmarks else { continue };
         for m in lm.get_ref() {
             if !valid_marker_name(m) {
-                return Err(err(
+                return Err(src.err(
                     Some(lm.span()),
                     format!("segment {seg}: landmark name {m:?} is empty, has surrounding spaces, or contains `(`, `)` or `,`"),
                 ));
             }
             if let Some(&j) = point_home.get(m.as_str()) {
-                return Err(err(
+                return Err(src.err(
                     Some(lm.span()),
                     format!(
                         "segment {seg}: landmark {m:?} is already a marker or landmark of segment {} (a name is one point)",
@@ -127,89 +197,101 @@ pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model
             point_home.insert(m, i);
         }
     }
+    Ok(point_home)
+}
 
-    // Frames.
+/// Every segment's Step-1 method (file order): a cluster of three or more markers, or a triad of
+/// three different points over the segment's own markers.
+fn frame_methods(
+    file: &ModelFile,
+    marker_home: &HashMap<&str, usize>,
+    src: &Source,
+) -> Result<Vec<FrameMethod>, ModelError> {
     let mut frames = Vec::with_capacity(file.segments.len());
     for s in &file.segments {
         let seg = s.name.get_ref();
         let markers = s.markers.get_ref();
         let frame = parse_frame(s.frame.get_ref())
-            .map_err(|m| err(Some(s.frame.span()), format!("segment {seg}: {m}")))?;
+            .map_err(|m| src.err(Some(s.frame.span()), format!("segment {seg}: {m}")))?;
         match &frame {
-            FrameMethod::Cluster => {
-                if markers.len() < 3 {
-                    return Err(err(
-                        Some(s.markers.span()),
-                        format!(
-                            "segment {seg}: a cluster frame needs at least three markers, it has {}",
-                            markers.len()
-                        ),
-                    ));
-                }
+            FrameMethod::Cluster if markers.len() < 3 => {
+                return Err(src.err(
+                    Some(s.markers.span()),
+                    format!(
+                        "segment {seg}: a cluster frame needs at least three markers, it has {}",
+                        markers.len()
+                    ),
+                ));
             }
-            FrameMethod::Triad(points) => {
-                for p in points {
-                    for m in p.markers() {
-                        if !markers.iter().any(|x| x == m) {
-                            let elsewhere = marker_home
-                                .get(m)
-                                .map(|&j| {
-                                    format!(
-                                        " (it is on segment {})",
-                                        file.segments[j].name.get_ref()
-                                    )
-                                })
-                                .unwrap_or_default();
-                            return Err(err(
-                                Some(s.frame.span()),
-                                format!(
-                                    "segment {seg}: triad point {p} names {m:?}, which is not a marker of {seg}{elsewhere}; its markers: {}",
-                                    markers.join(", ")
-                                ),
-                            ));
-                        }
-                    }
-                }
-                for a in 0..3 {
-                    for b in a + 1..3 {
-                        if same_point(&points[a], &points[b]) {
-                            return Err(err(
-                                Some(s.frame.span()),
-                                format!(
-                                    "segment {seg}: triad points {} and {} are the same point; a triad needs three different points",
-                                    points[a], points[b]
-                                ),
-                            ));
-                        }
-                    }
-                }
-            }
+            FrameMethod::Cluster => {}
+            FrameMethod::Triad(points) => check_triad(file, s, points, marker_home)
+                .map_err(|m| src.err(Some(s.frame.span()), format!("segment {seg}: {m}")))?,
         }
         frames.push(frame);
     }
+    Ok(frames)
+}
 
-    // Parents: known, one root, no cycle.
-    let mut parent: Vec<Option<usize>> = Vec::with_capacity(file.segments.len());
-    for s in &file.segments {
-        let seg = s.name.get_ref();
-        match &s.parent {
-            None => parent.push(None),
-            Some(p) => {
-                let pn = p.get_ref().as_str();
-                match index.get(pn) {
-                    Some(&j) => parent.push(Some(j)),
-                    None => {
-                        return Err(err(
-                            Some(p.span()),
-                            format!(
-                                "segment {seg}: parent {pn:?} is not a segment of the model (segments: {})",
-                                all_segments()
-                            ),
-                        ))
-                    }
-                }
+/// A triad's points: made of the segment's own markers, and three different points.
+fn check_triad(
+    file: &ModelFile,
+    s: &SegmentFile,
+    points: &[Point; 3],
+    marker_home: &HashMap<&str, usize>,
+) -> Result<(), String> {
+    let seg = s.name.get_ref();
+    let markers = s.markers.get_ref();
+    for p in points {
+        for m in p.markers() {
+            if !markers.iter().any(|x| x == m) {
+                let elsewhere = marker_home
+                    .get(m)
+                    .map(|&j| format!(" (it is on segment {})", file.segments[j].name.get_ref()))
+                    .unwrap_or_default();
+                return Err(format!(
+                    "triad point {p} names {m:?}, which is not a marker of {seg}{elsewhere}; its markers: {}",
+                    markers.join(", ")
+                ));
             }
         }
+    }
+    for a in 0..3 {
+        for b in a + 1..3 {
+            if same_point(&points[a], &points[b]) {
+                return Err(format!(
+                    "triad points {} and {} are the same point; a triad needs three different points",
+                    points[a], points[b]
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Parents: known, no cycle, one root. Every segment's parent (file indices).
+fn parents(
+    file: &ModelFile,
+    index: &HashMap<&str, usize>,
+    src: &Source,
+) -> Result<Vec<Option<usize>>, ModelError> {
+    let mut parent: Vec<Option<usize>> = Vec::with_capacity(file.segments.len());
+    for s in &file.segments {
+        let Some(p) = &s.parent else {
+            parent.push(None);
+            continue;
+        };
+        let pn = p.get_ref().as_str();
+        let Some(&j) = index.get(pn) else {
+            return Err(src.err(
+                Some(p.span()),
+                format!(
+                    "segment {}: parent {pn:?} is not a segment of the model (segments: {})",
+                    s.name.get_ref(),
+                    all_segments(file)
+                ),
+            ));
+        };
+        parent.push(Some(j));
     }
     for (i, s) in file.segments.iter().enumerate() {
         if let Some(cycle) = cycle_from(i, &parent) {
@@ -217,7 +299,7 @@ pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model
                 .iter()
                 .map(|&k| file.segments[k].name.get_ref().as_str())
                 .collect();
-            return Err(err(
+            return Err(src.err(
                 s.parent.as_ref().map(|p| p.span()),
                 format!(
                     "the segments' parents make a cycle: {} (each segment's parent is the next)",
@@ -233,7 +315,7 @@ pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model
             .iter()
             .map(|&k| file.segments[k].name.get_ref().as_str())
             .collect();
-        return Err(err(
+        return Err(src.err(
             Some(file.segments[roots[1]].name.span()),
             format!(
                 "{} segments have no parent ({}); a model is one tree with exactly one root",
@@ -242,39 +324,63 @@ pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model
             ),
         ));
     }
+    Ok(parent)
+}
 
-    // Joints.
-    let mut joint_of_child: Vec<Option<usize>> = vec![None; file.segments.len()];
-    let mut joint_names: HashMap<&str, usize> = HashMap::new();
-    let mut priors: Vec<Option<Point>> = Vec::with_capacity(file.joints.len());
-    let mut extras: Vec<JointExtras> = Vec::with_capacity(file.joints.len());
+/// The `[[joint]]` tables, checked against the tree (file indices).
+struct FileJoints<'f> {
+    /// Per segment, the table that joins it to its parent.
+    of_child: Vec<Option<usize>>,
+    /// The tables' names.
+    names: HashMap<&'f str, usize>,
+    /// Per table, its prior.
+    priors: Vec<Option<Point>>,
+    /// Per table, its kind, side and regression.
+    extras: Vec<JointExtras>,
+}
+
+/// Joint tables: named uniquely, joining a segment to its parent, one per segment, with a
+/// prior over the joint's segments and valid extras.
+fn joints_of_file<'f>(
+    file: &'f ModelFile,
+    index: &HashMap<&str, usize>,
+    parent: &[Option<usize>],
+    point_home: &HashMap<&str, usize>,
+    src: &Source,
+) -> Result<FileJoints<'f>, ModelError> {
+    let mut out = FileJoints {
+        of_child: vec![None; file.segments.len()],
+        names: HashMap::new(),
+        priors: Vec::with_capacity(file.joints.len()),
+        extras: Vec::with_capacity(file.joints.len()),
+    };
     for (k, j) in file.joints.iter().enumerate() {
         let name = j.name.get_ref().as_str();
         if name.trim().is_empty() || name.trim() != name {
-            return Err(err(
+            return Err(src.err(
                 Some(j.name.span()),
                 format!("joint name {name:?} is empty or has surrounding spaces"),
             ));
         }
-        if let Some(&o) = joint_names.get(name) {
-            return Err(err(
+        if let Some(&o) = out.names.get(name) {
+            return Err(src.err(
                 Some(j.name.span()),
                 format!(
                     "joint {name:?} is defined twice (lines {} and {})",
-                    line_of(file.joints[o].name.span()),
-                    line_of(j.name.span())
+                    src.line_of(file.joints[o].name.span()),
+                    src.line_of(j.name.span())
                 ),
             ));
         }
-        joint_names.insert(name, k);
+        out.names.insert(name, k);
         let seg_idx = |f: &Spanned<String>, role: &str| -> Result<usize, ModelError> {
             index.get(f.get_ref().as_str()).copied().ok_or_else(|| {
-                err(
+                src.err(
                     Some(f.span()),
                     format!(
                         "joint {name}: {role} {:?} is not a segment of the model (segments: {})",
                         f.get_ref(),
-                        all_segments()
+                        all_segments(file)
                     ),
                 )
             })
@@ -284,13 +390,13 @@ pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model
         let (pn, cn) = (j.parent.get_ref(), j.child.get_ref());
         match parent[c] {
             None => {
-                return Err(err(
+                return Err(src.err(
                     Some(j.child.span()),
                     format!("joint {name}: child {cn} is the root segment, which has no parent to join"),
                 ))
             }
             Some(tp) if tp != p => {
-                return Err(err(
+                return Err(src.err(
                     Some(j.parent.span()),
                     format!(
                         "joint {name}: segment {cn}'s parent is {}, not {pn}; a joint joins a segment to its parent",
@@ -300,8 +406,8 @@ pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model
             }
             Some(_) => {}
         }
-        if let Some(o) = joint_of_child[c] {
-            return Err(err(
+        if let Some(o) = out.of_child[c] {
+            return Err(src.err(
                 Some(j.name.span()),
                 format!(
                     "joints {} and {name} both join {cn} to {pn}; a segment has one joint to its parent",
@@ -309,44 +415,59 @@ pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model
                 ),
             ));
         }
-        joint_of_child[c] = Some(k);
-        let prior = match &j.prior {
-            None => None,
-            Some(ps) => {
-                let pt = parse_point(ps.get_ref())
-                    .map_err(|m| err(Some(ps.span()), format!("joint {name}: prior: {m}")))?;
-                for m in pt.markers() {
-                    match point_home.get(m) {
-                        Some(&h) if h == p || h == c => {}
-                        Some(&h) => {
-                            return Err(err(
-                                Some(ps.span()),
-                                format!(
-                                    "joint {name}: prior {pt} names marker {m:?} of segment {}; a prior is made of markers of the joint's segments ({pn}, {cn})",
-                                    file.segments[h].name.get_ref()
-                                ),
-                            ))
-                        }
-                        None => {
-                            return Err(err(
-                                Some(ps.span()),
-                                format!("joint {name}: prior {pt} names {m:?}, which is no marker of the model"),
-                            ))
-                        }
-                    }
-                }
-                Some(pt)
-            }
-        };
-        priors.push(prior);
-        extras.push(
-            joint_extras(j, p, c, &point_home, file)
-                .map_err(|(span, m)| err(span, format!("joint {name}: {m}")))?,
+        out.of_child[c] = Some(k);
+        out.priors
+            .push(joint_prior(j, p, c, point_home, file).map_err(|(span, m)| src.err(span, m))?);
+        out.extras.push(
+            joint_extras(j, p, c, point_home, file)
+                .map_err(|(span, m)| src.err(span, format!("joint {name}: {m}")))?,
         );
     }
+    Ok(out)
+}
 
-    // Parents first, file order among siblings.
-    let n = file.segments.len();
+/// A joint's prior: a point over markers of the joint's two segments (`p`, `c`: file indices).
+fn joint_prior(
+    j: &JointFile,
+    p: usize,
+    c: usize,
+    point_home: &HashMap<&str, usize>,
+    file: &ModelFile,
+) -> Result<Option<Point>, SpannedMsg> {
+    let Some(ps) = &j.prior else {
+        return Ok(None);
+    };
+    let name = j.name.get_ref();
+    let (pn, cn) = (j.parent.get_ref(), j.child.get_ref());
+    let span = Some(ps.span());
+    let pt = parse_point(ps.get_ref())
+        .map_err(|m| (span.clone(), format!("joint {name}: prior: {m}")))?;
+    for m in pt.markers() {
+        match point_home.get(m) {
+            Some(&h) if h == p || h == c => {}
+            Some(&h) => {
+                return Err((
+                    span,
+                    format!(
+                        "joint {name}: prior {pt} names marker {m:?} of segment {}; a prior is made of markers of the joint's segments ({pn}, {cn})",
+                        file.segments[h].name.get_ref()
+                    ),
+                ))
+            }
+            None => {
+                return Err((
+                    span,
+                    format!("joint {name}: prior {pt} names {m:?}, which is no marker of the model"),
+                ))
+            }
+        }
+    }
+    Ok(Some(pt))
+}
+
+/// The segments' order in the model: parents first, file order among siblings (file indices).
+fn parents_first(parent: &[Option<usize>]) -> Vec<usize> {
+    let n = parent.len();
     let mut order: Vec<usize> = Vec::with_capacity(n);
     let mut placed = vec![false; n];
     while order.len() < n {
@@ -357,10 +478,24 @@ pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model
             }
         }
     }
-    let mut new_index = vec![0usize; n];
+    order
+}
+
+/// The model's segments and joints in `order`, one joint per non-root segment (a segment
+/// without a `[[joint]]` table gets the joint `PARENT-CHILD`).
+fn assemble(
+    file: &ModelFile,
+    order: &[usize],
+    parent: &[Option<usize>],
+    frames: Vec<FrameMethod>,
+    file_joints: &FileJoints,
+    src: &Source,
+) -> Result<(Vec<Segment>, Vec<Joint>), ModelError> {
+    let mut new_index = vec![0usize; order.len()];
     for (new, &old) in order.iter().enumerate() {
         new_index[old] = new;
     }
+    let mut frames: Vec<Option<FrameMethod>> = frames.into_iter().map(Some).collect();
     let segments: Vec<Segment> = order
         .iter()
         .map(|&old| {
@@ -369,7 +504,7 @@ pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model
                 name: s.name.get_ref().clone(),
                 parent: parent[old].map(|p| new_index[p]),
                 markers: s.markers.get_ref().clone(),
-                frame: frames[old].clone(),
+                frame: frames[old].take().unwrap_or(FrameMethod::Cluster),
                 landmarks: s
                     .landmarks
                     .as_ref()
@@ -379,14 +514,14 @@ pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model
             }
         })
         .collect();
-    let mut joints = Vec::with_capacity(n - 1);
-    for &old in &order {
+    let mut joints = Vec::with_capacity(order.len().saturating_sub(1));
+    for &old in order {
         let Some(p_old) = parent[old] else { continue };
-        let (name, prior, extra) = match joint_of_child[old] {
+        let (name, prior, extra) = match file_joints.of_child[old] {
             Some(k) => (
                 file.joints[k].name.get_ref().clone(),
-                priors[k].clone(),
-                extras[k].clone(),
+                file_joints.priors[k].clone(),
+                file_joints.extras[k].clone(),
             ),
             None => {
                 let g = format!(
@@ -394,8 +529,8 @@ pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model
                     file.segments[p_old].name.get_ref(),
                     file.segments[old].name.get_ref()
                 );
-                if let Some(&k) = joint_names.get(g.as_str()) {
-                    return Err(err(
+                if let Some(&k) = file_joints.names.get(g.as_str()) {
+                    return Err(src.err(
                         Some(file.joints[k].name.span()),
                         format!(
                             "segment {} has no [[joint]] table, and the name {g:?} it would get is taken by the joint of another segment",
@@ -416,8 +551,17 @@ pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model
             regression: extra.regression,
         });
     }
-    let mut segments = segments;
-    // Triad points `joint(NAME)`: only the segment's own proximal joint, with a regression.
+    Ok((segments, joints))
+}
+
+/// Triad points `joint(NAME)`: only the segment's own proximal joint, with a regression.
+fn check_triad_joints(
+    file: &ModelFile,
+    order: &[usize],
+    segments: &[Segment],
+    joints: &[Joint],
+    src: &Source,
+) -> Result<(), ModelError> {
     for (new, &old) in order.iter().enumerate() {
         let s = &file.segments[old];
         let FrameMethod::Triad(points) = &segments[new].frame else {
@@ -438,32 +582,14 @@ pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model
                 Some(_) => None,
             };
             if let Some(why) = why {
-                return Err(err(
+                return Err(src.err(
                     Some(s.frame.span()),
                     format!("segment {seg}: triad point joint({name}): a triad may use only the centre of the segment's own proximal joint when that joint's centre comes from a regression over the parent's markers; {why}"),
                 ));
             }
         }
     }
-    // Anatomical frames, checked against the final joints.
-    for (new, &old) in order.iter().enumerate() {
-        let s = &file.segments[old];
-        let Some(a) = &s.anatomical else { continue };
-        let seg = s.name.get_ref();
-        let def = anatomical_frame(a.get_ref(), new, &segments, &joints).map_err(|m| {
-            err(
-                Some(a.span()),
-                format!("segment {seg}: anatomical frame: {m}"),
-            )
-        })?;
-        segments[new].anatomical = Some(def);
-    }
-    Ok(Model {
-        name: model_name.clone(),
-        description: file.description.trim().to_string(),
-        segments,
-        joints,
-    })
+    Ok(())
 }
 
 /// A joint's clinical kind, side and regression, as checked.
@@ -595,45 +721,59 @@ fn joint_extras(
     })
 }
 
+/// A point of segment `seg` (a marker or landmark of it, a midpoint of them, or the centre of
+/// one of the segment's joints), parsed and checked; `what` names it in errors.
+fn segment_point(
+    what: &str,
+    text: &str,
+    seg: usize,
+    segments: &[Segment],
+    joints: &[Joint],
+) -> Result<Point, String> {
+    let s = &segments[seg];
+    let p = parse_point_or_joint(text).map_err(|m| format!("{what}: {m}"))?;
+    for m in p.markers() {
+        if !s.markers.iter().chain(&s.landmarks).any(|x| x == m) {
+            return Err(format!(
+                "{what}: {m:?} is not a marker or landmark of {} (markers: {}; landmarks: {})",
+                s.name,
+                s.markers.join(", "),
+                if s.landmarks.is_empty() {
+                    "none".to_string()
+                } else {
+                    s.landmarks.join(", ")
+                }
+            ));
+        }
+    }
+    if let Point::Joint(j) = &p {
+        let ok = joints
+            .iter()
+            .any(|x| &x.name == j && (x.parent == seg || x.child == seg));
+        if !ok {
+            let own: Vec<&str> = joints
+                .iter()
+                .filter(|x| x.parent == seg || x.child == seg)
+                .map(|x| x.name.as_str())
+                .collect();
+            return Err(format!(
+                "{what}: joint({j}) is not a joint of {} (its joints: {})",
+                s.name,
+                own.join(", ")
+            ));
+        }
+    }
+    Ok(p)
+}
+
+/// An anatomical frame definition of segment `seg`, over its points.
 fn anatomical_frame(
     a: &AnatomicalFile,
     seg: usize,
     segments: &[Segment],
     joints: &[Joint],
 ) -> Result<AnatomicalFrameDef, String> {
-    let s = &segments[seg];
-    let point =
-        |what: &str, text: &str| -> Result<Point, String> {
-            let p = parse_point_or_joint(text).map_err(|m| format!("{what}: {m}"))?;
-            for m in p.markers() {
-                if !s.markers.iter().chain(&s.landmarks).any(|x| x == m) {
-                    return Err(format!(
-                    "{what}: {m:?} is not a marker or landmark of {} (markers: {}; landmarks: {})",
-                    s.name,
-                    s.markers.join(", "),
-                    if s.landmarks.is_empty() { "none".to_string() } else { s.landmarks.join(", ") }
-                ));
-                }
-            }
-            if let Point::Joint(j) = &p {
-                let ok = joints
-                    .iter()
-                    .any(|x| &x.name == j && (x.parent == seg || x.child == seg));
-                if !ok {
-                    let own: Vec<&str> = joints
-                        .iter()
-                        .filter(|x| x.parent == seg || x.child == seg)
-                        .map(|x| x.name.as_str())
-                        .collect();
-                    return Err(format!(
-                        "{what}: joint({j}) is not a joint of {} (its joints: {})",
-                        s.name,
-                        own.join(", ")
-                    ));
-                }
-            }
-            Ok(p)
-        };
+    let point = |what: &str, text: &str| segment_point(what, text, seg, segments, joints);
     let axis = |what: &str, d: &AxisFile| -> Result<AxisDef, String> {
         let ax = match d.axis.trim() {
             "x" => Axis::X,
