@@ -499,6 +499,67 @@ fn is_blank(line: &[u8], sep: u8) -> bool {
     line.iter().all(|&b| b == sep || b.is_ascii_whitespace())
 }
 
+/// The cells of a line, split at `sep`.
+#[inline]
+fn cells(line: &[u8], sep: u8) -> impl Iterator<Item = &[u8]> {
+    line.split(move |&b| b == sep)
+}
+
+/// Lines 1–3 of a TRC file as read.
+struct Header {
+    /// The cell separator (tab, or comma when line 1 has commas and no tab).
+    sep: u8,
+    /// The point rate (Hz): DataRate, else CameraRate.
+    rate: f64,
+    /// The length unit of the data.
+    units: LengthUnit,
+    /// What NumFrames says, when it says it.
+    frames: Option<u64>,
+    /// What NumMarkers says, when it says it.
+    markers: Option<u64>,
+    /// The number of the line of header values (line 3, for messages).
+    values_line: usize,
+}
+
+/// How many samples had something odd, and the first line where one did.
+#[derive(Default)]
+struct Tally {
+    count: usize,
+    first_line: usize,
+}
+
+impl Tally {
+    fn add(&mut self, line: usize) {
+        self.count += 1;
+        if self.first_line == 0 {
+            self.first_line = line;
+        }
+    }
+}
+
+/// The data rows as read: frame-major samples in the file's unit, and what the reader noticed.
+struct Rows {
+    /// `n_rows × stride` samples, missing ones NaN.
+    data: Vec<[f64; 3]>,
+    /// Samples per row in `data`.
+    stride: usize,
+    n_rows: usize,
+    /// The most markers any row has data for.
+    widest: usize,
+    /// The first row's Frame#.
+    first_frame: u32,
+    /// `(line, expected, found)` at the first Frame# out of sequence.
+    frame_jump: Option<(usize, u64, f64)>,
+    /// Samples with only one or two of X, Y, Z.
+    partial: Tally,
+    /// Samples exactly (0, 0, 0).
+    zeros: Tally,
+    /// The first row's Time.
+    first_time: Option<f64>,
+    /// `(row, time)` of the last row with a Time.
+    last_time: Option<(usize, f64)>,
+}
+
 struct Parser<'a> {
     bytes: &'a [u8],
     path: &'a Path,
@@ -517,7 +578,6 @@ impl<'a> Parser<'a> {
 
     fn run(mut self) -> Result<(Trial, Vec<String>), Error> {
         let bytes = self.bytes;
-        let path = self.path;
         if bytes.iter().all(|b| b.is_ascii_whitespace()) {
             return Err(Error::malformed(self.path, "empty file"));
         }
@@ -527,7 +587,37 @@ impl<'a> Parser<'a> {
             eol,
             number: 0,
         };
+        let header = self.header(&mut lines)?;
+        let (labels_line, label_cells) = self.label_line(&mut lines, header.sep)?;
+        let mut labels = self.labels(&label_cells, labels_line);
+        let first = self.first_data_row(&mut lines, header.sep, labels_line)?;
+        let mut rows = self.rows(first, lines, &header, labels.len())?;
 
+        // Final marker count: labels plus unlabelled data columns.
+        let n_markers = labels.len().max(rows.widest);
+        if rows.stride != n_markers {
+            rows.data = restride(&rows.data, rows.n_rows, rows.stride, n_markers);
+            rows.stride = n_markers;
+        }
+        if n_markers > labels.len() {
+            let first = labels.len() + 1;
+            for k in labels.len()..n_markers {
+                labels.push(format!("Unlabel#{}", k + 1));
+            }
+            self.warnings.push(format!(
+                "{} marker(s) have data but no label on line {labels_line}; named Unlabel#{first}..Unlabel#{n_markers}",
+                n_markers - first + 1
+            ));
+        }
+        let named = label_cells.iter().skip(2).filter(|c| !c.is_empty()).count();
+        self.check_rows(&header, &rows, n_markers, named);
+        self.check_labels(&labels);
+        self.into_trial(header, rows, labels)
+    }
+
+    /// Lines 1–3: `PathFileType`, the header names and their values.
+    fn header(&mut self, lines: &mut Lines<'a>) -> Result<Header, Error> {
+        let path = self.path;
         // Line 1: PathFileType.
         let (_, l1) = lines.next().unwrap_or((1, b""));
         if !text(l1).to_ascii_lowercase().starts_with("pathfiletype") {
@@ -547,13 +637,12 @@ impl<'a> Parser<'a> {
         } else {
             b'\t'
         };
-        let cells = |line: &'a [u8]| line.split(move |&b| b == sep);
 
         // Lines 2 and 3: header names and values.
         let (n2, l2) = lines.next().ok_or_else(|| {
             line_err(path, 2, "file ends after line 1; expected the header names (DataRate, CameraRate, NumFrames, NumMarkers, Units, ...)")
         })?;
-        let names: Vec<String> = cells(l2).map(text).filter(|s| !s.is_empty()).collect();
+        let names: Vec<String> = cells(l2, sep).map(text).filter(|s| !s.is_empty()).collect();
         if !names.iter().any(|n| n.eq_ignore_ascii_case("DataRate")) {
             return Err(line_err(
                 path,
@@ -571,7 +660,7 @@ impl<'a> Parser<'a> {
                 "file ends after line 2; expected the header values (DataRate, CameraRate, ...)",
             )
         })?;
-        let values: Vec<String> = cells(l3).map(text).filter(|s| !s.is_empty()).collect();
+        let values: Vec<String> = cells(l3, sep).map(text).filter(|s| !s.is_empty()).collect();
         let field = |name: &str| -> Option<&str> {
             names
                 .iter()
@@ -628,24 +717,32 @@ impl<'a> Parser<'a> {
                 })
             })
         };
-        let header_frames = count("NumFrames");
-        let header_markers = count("NumMarkers");
+        Ok(Header {
+            sep,
+            rate,
+            units,
+            frames: count("NumFrames"),
+            markers: count("NumMarkers"),
+            values_line: n3,
+        })
+    }
 
-        // Line 4: Frame#, Time, labels.
+    /// Line 4: `Frame#`, `Time`, labels. Its number and its cells.
+    fn label_line(&self, lines: &mut Lines<'a>, sep: u8) -> Result<(usize, Vec<String>), Error> {
         let (n4, l4) = lines.next().ok_or_else(|| {
             line_err(
-                path,
+                self.path,
                 4,
                 "file ends after line 3; expected the `Frame#  Time  labels...` line",
             )
         })?;
-        let label_cells: Vec<String> = cells(l4).map(text).collect();
+        let label_cells: Vec<String> = cells(l4, sep).map(text).collect();
         if !label_cells
             .first()
             .is_some_and(|c| c.to_ascii_lowercase().starts_with("frame"))
         {
             return Err(line_err(
-                path,
+                self.path,
                 n4,
                 format!(
                     "expected the `Frame#  Time  labels...` line, found {:?}",
@@ -653,55 +750,68 @@ impl<'a> Parser<'a> {
                 ),
             ));
         }
-        let mut labels = self.labels(&label_cells, n4);
+        Ok((n4, label_cells))
+    }
 
-        // Skip the sub-header and blank lines up to the first data row.
-        let mut first_row = None;
+    /// Skips the sub-header and blank lines up to the first data row (a line whose first cell
+    /// is a number).
+    fn first_data_row(
+        &self,
+        lines: &mut Lines<'a>,
+        sep: u8,
+        labels_line: usize,
+    ) -> Result<(usize, &'a [u8]), Error> {
         for (n, line) in lines.by_ref() {
             if is_blank(line, sep) {
                 continue;
             }
-            let first = cells(line).next().unwrap_or(b"");
+            let first = cells(line, sep).next().unwrap_or(b"");
             if let Ok(Some(_)) = parse_cell(first) {
-                first_row = Some((n, line));
-                break;
+                return Ok((n, line));
             }
         }
-        let Some((first_n, first_line)) = first_row else {
-            return Err(line_err(
-                path,
-                lines.number.max(n4),
-                "no data rows: the file ends in the header",
-            ));
-        };
+        Err(line_err(
+            self.path,
+            lines.number.max(labels_line),
+            "no data rows: the file ends in the header",
+        ))
+    }
 
+    /// The data rows from `first` on, `labelled` samples per row to begin with (more when a row
+    /// has data beyond its labels).
+    fn rows(
+        &self,
+        first: (usize, &'a [u8]),
+        lines: Lines<'a>,
+        header: &Header,
+        labelled: usize,
+    ) -> Result<Rows, Error> {
+        let (bytes, path, sep) = (self.bytes, self.path, header.sep);
         // Memory bound: the sample array may not exceed 64 bytes per byte of file (a full
         // row spends at least 3 bytes per 24-byte sample) plus 64 MiB.
         let limit_samples = (bytes.len().saturating_mul(64) + (64 << 20)) / 24;
         let remaining = bytes
             .len()
-            .saturating_sub(first_line.as_ptr() as usize - bytes.as_ptr() as usize);
-        let est_rows = remaining / (first_line.len() + 1) + 1;
-        let est_rows = header_frames.map_or(est_rows, |h| est_rows.min(h as usize + 1));
-
-        let mut stride = labels.len();
-        let mut widest = 0usize;
-        let mut data: Vec<[f64; 3]> =
-            Vec::with_capacity(est_rows.saturating_mul(stride).min(limit_samples));
-        let mut row: Vec<[f64; 3]> = Vec::with_capacity(stride);
-        let mut n_rows = 0usize;
-        let mut first_frame = 0u32;
-        let mut frame_jump: Option<(usize, u64, f64)> = None;
-        let mut partial = 0usize;
-        let mut partial_line = 0usize;
-        let mut zeros = 0usize;
-        let mut zeros_line = 0usize;
-        let mut first_time: Option<f64> = None;
-        let mut last_time: Option<(usize, f64)> = None;
-
-        let rows = std::iter::once((first_n, first_line)).chain(lines.by_ref());
-        for (n, line) in rows {
-            let mut it = cells(line);
+            .saturating_sub(first.1.as_ptr() as usize - bytes.as_ptr() as usize);
+        let est_rows = remaining / (first.1.len() + 1) + 1;
+        let est_rows = header
+            .frames
+            .map_or(est_rows, |h| est_rows.min(h as usize + 1));
+        let mut r = Rows {
+            data: Vec::with_capacity(est_rows.saturating_mul(labelled).min(limit_samples)),
+            stride: labelled,
+            n_rows: 0,
+            widest: 0,
+            first_frame: 0,
+            frame_jump: None,
+            partial: Tally::default(),
+            zeros: Tally::default(),
+            first_time: None,
+            last_time: None,
+        };
+        let mut row: Vec<[f64; 3]> = Vec::with_capacity(labelled);
+        for (n, line) in std::iter::once(first).chain(lines) {
+            let mut it = cells(line, sep);
             let frame_cell = it.next().unwrap_or(b"");
             let frame = match parse_cell(frame_cell) {
                 Ok(Some(f)) => f,
@@ -717,21 +827,7 @@ impl<'a> Parser<'a> {
                     ))
                 }
             };
-            if n_rows == 0 {
-                if !(frame >= 0.0 && frame <= f64::from(u32::MAX) && frame.fract() == 0.0) {
-                    return Err(line_err(
-                        path,
-                        n,
-                        format!("first Frame# {frame} is not a frame number (0, 1, 2, ...)"),
-                    ));
-                }
-                first_frame = frame as u32;
-            } else if frame_jump.is_none() {
-                let expected = u64::from(first_frame) + n_rows as u64;
-                if frame != expected as f64 {
-                    frame_jump = Some((n, expected, frame));
-                }
-            }
+            self.frame_number(&mut r, n, frame)?;
             let time = match it.next().map(parse_cell) {
                 None | Some(Ok(None)) => None,
                 Some(Ok(Some(t))) => Some(t),
@@ -740,123 +836,145 @@ impl<'a> Parser<'a> {
                 }
             };
             if let Some(t) = time {
-                if n_rows == 0 {
-                    first_time = Some(t);
+                if r.n_rows == 0 {
+                    r.first_time = Some(t);
                 } else {
-                    last_time = Some((n_rows, t));
+                    r.last_time = Some((r.n_rows, t));
                 }
             }
-
-            row.clear();
-            let mut xyz = MISSING;
-            let mut comp = 0;
-            let mut eff = 0;
-            for (c, cell) in it.enumerate() {
-                let v = parse_cell(cell).map_err(|()| {
-                    line_err(
-                        path,
-                        n,
-                        format!("column {}: {:?} is not a number", c + 3, excerpt(cell)),
-                    )
-                })?;
-                if let Some(v) = v {
-                    xyz[comp] = v;
-                    eff = row.len() + 1;
+            let eff = self.samples(n, it, &mut row)?;
+            r.widest = r.widest.max(eff);
+            if eff > r.stride {
+                let new_stride = eff.max(r.stride * 2);
+                if (r.n_rows + 1).saturating_mul(new_stride) > limit_samples {
+                    return Err(self.too_big(n, r.n_rows + 1, eff));
                 }
-                comp += 1;
-                if comp == 3 {
-                    row.push(xyz);
-                    xyz = MISSING;
-                    comp = 0;
-                }
+                r.data = restride(&r.data, r.n_rows, r.stride, new_stride);
+                r.stride = new_stride;
             }
-            if comp > 0 {
-                row.push(xyz);
-            }
-            widest = widest.max(eff);
-            if eff > stride {
-                let new_stride = eff.max(stride * 2);
-                if (n_rows + 1).saturating_mul(new_stride) > limit_samples {
-                    return Err(self.too_big(n, n_rows + 1, eff));
-                }
-                data = restride(&data, n_rows, stride, new_stride);
-                stride = new_stride;
-            }
-            if (n_rows + 1).saturating_mul(stride) > limit_samples {
-                return Err(self.too_big(n, n_rows + 1, stride));
+            if (r.n_rows + 1).saturating_mul(r.stride) > limit_samples {
+                return Err(self.too_big(n, r.n_rows + 1, r.stride));
             }
             for p in &mut row[..eff] {
                 let present = p.iter().filter(|c| !c.is_nan()).count();
                 if present == 3 && *p == [0.0; 3] {
-                    zeros += 1;
-                    if zeros_line == 0 {
-                        zeros_line = n;
-                    }
+                    r.zeros.add(n);
                     *p = MISSING;
                 } else if present != 3 {
                     if present != 0 {
-                        partial += 1;
-                        if partial_line == 0 {
-                            partial_line = n;
-                        }
+                        r.partial.add(n);
                     }
                     *p = MISSING;
                 }
             }
-            data.extend_from_slice(&row[..eff]);
-            data.resize(data.len() + (stride - eff), MISSING);
-            n_rows += 1;
+            r.data.extend_from_slice(&row[..eff]);
+            r.data.resize(r.data.len() + (r.stride - eff), MISSING);
+            r.n_rows += 1;
         }
+        Ok(r)
+    }
 
-        // Final marker count: labels plus unlabelled data columns.
-        let n_markers = labels.len().max(widest);
-        if stride != n_markers {
-            data = restride(&data, n_rows, stride, n_markers);
-        }
-        if n_markers > labels.len() {
-            let first = labels.len() + 1;
-            for k in labels.len()..n_markers {
-                labels.push(format!("Unlabel#{}", k + 1));
+    /// Checks a row's Frame#: the first is a frame number; the first out of sequence is noted.
+    #[inline]
+    fn frame_number(&self, r: &mut Rows, line: usize, frame: f64) -> Result<(), Error> {
+        if r.n_rows == 0 {
+            if !(frame >= 0.0 && frame <= f64::from(u32::MAX) && frame.fract() == 0.0) {
+                return Err(line_err(
+                    self.path,
+                    line,
+                    format!("first Frame# {frame} is not a frame number (0, 1, 2, ...)"),
+                ));
             }
-            self.warnings.push(format!(
-                "{} marker(s) have data but no label on line {n4}; named Unlabel#{first}..Unlabel#{n_markers}",
-                n_markers - first + 1
-            ));
+            r.first_frame = frame as u32;
+        } else if r.frame_jump.is_none() {
+            let expected = u64::from(r.first_frame) + r.n_rows as u64;
+            if frame != expected as f64 {
+                r.frame_jump = Some((line, expected, frame));
+            }
         }
+        Ok(())
+    }
 
-        // Header versus data.
-        if let Some(h) = header_frames {
+    /// The samples of a row (its cells after Frame# and Time, three per marker; an empty cell
+    /// is NaN) into `row`. Returns how many markers the row has data for: `row[..k]` up to the
+    /// last sample with a number.
+    #[inline]
+    fn samples<'c>(
+        &self,
+        line: usize,
+        cells: impl Iterator<Item = &'c [u8]>,
+        row: &mut Vec<[f64; 3]>,
+    ) -> Result<usize, Error> {
+        row.clear();
+        let mut xyz = MISSING;
+        let mut comp = 0;
+        let mut eff = 0;
+        for (c, cell) in cells.enumerate() {
+            let v = parse_cell(cell).map_err(|()| {
+                line_err(
+                    self.path,
+                    line,
+                    format!("column {}: {:?} is not a number", c + 3, excerpt(cell)),
+                )
+            })?;
+            if let Some(v) = v {
+                xyz[comp] = v;
+                eff = row.len() + 1;
+            }
+            comp += 1;
+            if comp == 3 {
+                row.push(xyz);
+                xyz = MISSING;
+                comp = 0;
+            }
+        }
+        if comp > 0 {
+            row.push(xyz);
+        }
+        Ok(eff)
+    }
+
+    /// Warnings where the data disagree with the header or were read with a fix: NumFrames,
+    /// NumMarkers (`named`: the non-empty label cells), Frame# out of sequence, partial and
+    /// (0, 0, 0) samples, a Time column at another rate.
+    fn check_rows(&mut self, header: &Header, r: &Rows, n_markers: usize, named: usize) {
+        let n3 = header.values_line;
+        let n_rows = r.n_rows;
+        if let Some(h) = header.frames {
             if h != n_rows as u64 {
                 self.warnings.push(format!(
                     "line {n3}: NumFrames says {h} but the file has {n_rows} data rows; using the rows"
                 ));
             }
         }
-        if let Some(h) = header_markers {
+        if let Some(h) = header.markers {
             if h != n_markers as u64 {
                 self.warnings.push(format!(
-                    "line {n3}: NumMarkers says {h} but the file has {n_markers} markers ({} labels, data for {widest}); using {n_markers}",
-                    label_cells.iter().skip(2).filter(|c| !c.is_empty()).count()
+                    "line {n3}: NumMarkers says {h} but the file has {n_markers} markers ({named} labels, data for {}); using {n_markers}",
+                    r.widest
                 ));
             }
         }
-        if let Some((n, expected, found)) = frame_jump {
+        if let Some((n, expected, found)) = r.frame_jump {
             self.warnings.push(format!(
                 "line {n}: Frame# {found} where {expected} was expected; rows are taken in file order as consecutive frames"
             ));
         }
-        if partial > 0 {
+        if r.partial.count > 0 {
             self.warnings.push(format!(
-                "{partial} sample(s) have only one or two of X, Y, Z (first on line {partial_line}); read as missing"
+                "{} sample(s) have only one or two of X, Y, Z (first on line {}); read as missing",
+                r.partial.count, r.partial.first_line
             ));
         }
-        if zeros > 0 {
+        if r.zeros.count > 0 {
             self.warnings.push(format!(
-                "{zeros} sample(s) are exactly (0, 0, 0) (first on line {zeros_line}); read as missing"
+                "{} sample(s) are exactly (0, 0, 0) (first on line {}); read as missing",
+                r.zeros.count, r.zeros.first_line
             ));
         }
-        if let (Some(t0), Some((i, t1))) = (first_time, last_time) {
+        if let (Some(t0), Some((i, t1))) = (r.first_time, r.last_time) {
             let dt = (t1 - t0) / i as f64;
+            let rate = header.rate;
             if !(dt * rate - 1.0).abs().le(&0.01) {
                 self.warnings.push(format!(
                     "the Time column advances {dt:.6} s per frame ({:.6} Hz) but DataRate is {rate} Hz; using DataRate",
@@ -864,6 +982,10 @@ impl<'a> Parser<'a> {
                 ));
             }
         }
+    }
+
+    /// A warning per label used twice.
+    fn check_labels(&mut self, labels: &[String]) {
         for (i, l) in labels.iter().enumerate() {
             if let Some(j) = labels[..i].iter().position(|o| o == l) {
                 self.warnings.push(format!(
@@ -873,22 +995,30 @@ impl<'a> Parser<'a> {
                 ));
             }
         }
+    }
 
-        if units != LengthUnit::M {
-            let f = per_metre(units);
-            for p in &mut data {
+    /// The trial, positions converted to metres.
+    fn into_trial(
+        self,
+        header: Header,
+        mut rows: Rows,
+        labels: Vec<String>,
+    ) -> Result<(Trial, Vec<String>), Error> {
+        if header.units != LengthUnit::M {
+            let f = per_metre(header.units);
+            for p in &mut rows.data {
                 p[0] /= f;
                 p[1] /= f;
                 p[2] /= f;
             }
         }
-        let markers = Markers::from_raw_metres(labels, n_rows, data);
+        let markers = Markers::from_raw_metres(labels, rows.n_rows, rows.data);
         let trial = Trial {
             source: self.path.display().to_string(),
             format: Format::Trc,
-            point_rate_hz: rate,
-            first_frame,
-            units,
+            point_rate_hz: header.rate,
+            first_frame: rows.first_frame,
+            units: header.units,
             markers,
             analog: None,
             force_platforms: Vec::new(),
