@@ -9,9 +9,10 @@
 
 use rayon::prelude::*;
 
+use super::accumulator::JointAccumulator;
 use super::error::FitError;
 use super::frames::SegmentFrames;
-use super::joints::{solve_joint, FreeDirectionFix, JointAccumulator, JointSolution};
+use super::joints::{solve_joint, FreeDirectionFix, JointSolution};
 use super::options::FitOptions;
 use super::points::PointIdx;
 use super::tentative::TentativeFrames;

@@ -1,4 +1,4 @@
-//! Step 2 of the paper: the constant joint vectors of every joint, by least squares (Eq. 3).
+//! Step 2 of the paper for one joint: the constant joint vectors, by least squares (Eq. 3).
 //!
 //! For joint n between parent segment u and child segment l, the joint vectors `r_un` (the
 //! centre in u's tentative frame, m) and `r_ln` (in l's, m) minimise, over the frames t where
@@ -8,18 +8,65 @@
 //! sum_t | (o_u'(t) + A_u'(t) r_un) - (o_l'(t) + A_l'(t) r_ln) |^2      (paper Eq. 3, read r_un)
 //! ```
 //!
-//! i.e. `[A_u' -A_l'] [r_un; r_ln] = o_l' - o_u'` in the least-squares sense. The 6x6 normal
-//! equations are accumulated in one pass ([`JointAccumulator`], mergeable across threads) and
-//! solved by SVD ([`solve_joint`]), never a bare inverse. A direction along which the data do
-//! not fix the centre (a knee that only flexes) is detected and fixed from the model's prior
-//! point, or else from the midpoint of the two frames' origins, with a warning either way.
+//! i.e. `[A_u' -A_l'] [r_un; r_ln] = o_l' - o_u'` in the least-squares sense. The sums of the
+//! 6x6 normal equations are accumulated in one pass ([`JointAccumulator`], mergeable across
+//! threads) and solved here ([`solve_joint`]) by a rank-revealing decomposition, never a bare
+//! inverse. A direction along which the data do not fix the centre (a knee that only flexes) is
+//! detected and fixed from the model's prior point, or else from the midpoint of the two frames'
+//! origins, with a warning either way.
+//!
+//! # The solve: one 3x3 SVD
+//!
+//! Divided by the frames used, the normal matrix is `N = [[I, −S̄], [−S̄ᵀ, I]]` with
+//! `S̄ = mean_t A_u'(t)ᵀ A_l'(t)`, a mean of rotations (so `σ_i(S̄) <= 1`). With the SVD
+//! `S̄ = U Σ Vᵀ`, `N [u_i; −v_i] = (1 + σ_i) [u_i; −v_i]` and `N [u_i; v_i] = (1 − σ_i) [u_i; v_i]`:
+//! the eigenpairs of `N` are `1 ± σ_i` with unit vectors `[u_i; ∓v_i] / √2`, so the whole
+//! decomposition is one 3x3 SVD of `S̄` ([`super::svd3`]; the structure SCoRE, Ehrig et al.
+//! 2006, uses). A small eigenvalue `1 − σ_i` is a direction the relative motion hardly explores:
+//! `σ_i` close to 1 means the two frames rotate together about `v_i`, the axis of a hinge. The
+//! least-squares solution `x = Σ w_k (w_k · g) / λ_k` over the determined directions is then
+//! refined twice (`x += N⁺ (g − N x)`), the residual `g − N x` computed with compensated
+//! (twice-the-working-precision) dot products, so that the rounding of the decomposition does
+//! not reach the answer.
+//!
+//! ## Precision, measured
+//!
+//! Against the exact solution of the same accumulated sums (double-double Gaussian elimination,
+//! about 32 digits; it agrees with the constructed joint vectors to 1.5e-14 m or better on
+//! noise-free data), over 20 random draws of each case (3 at 1e6 frames), largest error of the
+//! six components of `[r_un; r_ln]` in metres, median / max:
+//!
+//! | case (smallest eigenvalue of `N`) | before: 6x6 symmetric eigen + 2 refinements | 6x6 eigen alone | 3x3 SVD alone | now: 3x3 SVD + compensated refinement | end to end |
+//! |---|---|---|---|---|---|
+//! | hip, 3-axis motion (1.1e-1) | 1.1e-16 / 4.2e-16 | 4.3e-16 / 9.0e-16 | 2.2e-16 / 6.4e-16 | 0 / 0 | 1.9e-15 |
+//! | knee, 2° off the hinge axis (5.7e-4) | 1.6e-15 / 8.4e-15 | 3.0e-14 / 3.8e-8 | 7.1e-15 / 2.5e-14 | 0 / 0 | 5.1e-14 |
+//! | knee, 1.5° off the hinge axis (3.2e-4) | 1.9e-15 / 1.2e-14 | 5.3e-14 / 4.2e-8 | 1.1e-14 / 4.4e-14 | 0 / 0 | 1.0e-13 |
+//! | little motion, 3° about every axis (7.9e-4) | 2.0e-14 / 6.7e-14 | 7.2e-14 / 3.2e-13 | 5.1e-14 / 1.1e-13 | 0 / 0 | 3.5e-13 |
+//! | joint 0.8 m from both origins, lab at 1 km (5.4e-2) | 1.2e-15 / 2.1e-15 | 4.6e-15 / 2.7e-14 | 2.1e-15 / 4.4e-15 | 0 / 0 | 1.5e-14 |
+//! | knee 2°, joint 0.8 m away, lab at 1 km (5.7e-4) | 2.8e-14 / 6.2e-14 | 3.7e-13 / 3.9e-8 | 1.2e-13 / 3.7e-13 | 0 / 0 | 1.1e-12 |
+//! | knee 2°, 1 mm noise (5.7e-4) | 1.4e-15 / 6.6e-15 | 3.2e-14 / 3.7e-8 | 7.9e-15 / 2.4e-14 | 0 / 0 | 7.3e-14 |
+//! | knee 2°, 1e6 frames (4.8e-4) | 6.9e-16 / 3.4e-15 | 1.9e-14 / 6.7e-14 | 8.6e-15 / 1.9e-14 | 0 / 0 | 6.8e-13 |
+//!
+//! (0: equal to the exact solution rounded to f64, in every draw.) The 3x3 SVD is the more
+//! precise decomposition, by up to six orders of magnitude in the worst draw; with the
+//! compensated refinement the solve adds no error of its own. "End to end" is the error
+//! against the exact least-squares solution of the frames themselves: the rounding of the f64
+//! sums over the frames, the same for every solver, at most about a picometre.
+//!
+//! The 6x6 eigendecomposition was also wrong outright at times: nalgebra's symmetric
+//! eigendecomposition can pair eigenvalues with the wrong eigenvectors (nalgebra issue #1109; on
+//! means of rotations with 1e-3 rad of motion, 17 % of the 6x6 normal matrices). When it swapped
+//! an undetermined direction with a determined one, the prior fixed the wrong direction: in 33
+//! of 20,000 random hinge joints (one direction free, 0.1 mm noise) the centre moved by up to
+//! 15 cm from the truth, the Eq.-3 residual up to 29 times the noise; and on a standing trial
+//! (sample 26's `Standing_Hybrid_1`) the undetermined axes were reported beside each other's
+//! shift bounds. `tests/step2_precision.rs` checks the solver against the same
+//! double-double reference and on random hinge joints.
 
-use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+use nalgebra::{Matrix3, Vector3};
 
-use super::frames::Pose;
-
-type Matrix6 = SMatrix<f64, 6, 6>;
-type Vector6 = SVector<f64, 6>;
+use super::accumulator::{JointAccumulator, Vector6};
+use super::svd3::{svd3, Svd3};
 
 /// Relative singular value (`sigma_k / sigma_max` of the 6x6 normal matrix) below which a
 /// direction is undetermined, whatever the residual. For a relative motion that is mostly a
@@ -28,108 +75,6 @@ type Vector6 = SVector<f64, 6>;
 /// of such rotation: a residual of 1 mm would then move the centre by 5 cm or more along
 /// the axis.
 pub const UNDETERMINED_REL: f64 = 1e-4;
-
-/// The sums of Eq. 3's normal equations over the frames seen so far.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct JointAccumulator {
-    /// Frames accumulated.
-    pub n: u64,
-    /// `sum A_u'^T A_l'`.
-    pub s: Matrix3<f64>,
-    /// `sum A_u'^T b` with `b = o_l' - o_u'` (m).
-    pub gu: Vector3<f64>,
-    /// `sum A_l'^T b` (m).
-    pub gl: Vector3<f64>,
-    /// `sum |b|^2` (m²).
-    pub bb: f64,
-    /// Frames in which the prior point was present.
-    pub n_prior: u64,
-    /// `sum A_u'^T (p - o_u')`: the prior point in u's tentative frame (m), summed.
-    pub prior_u: Vector3<f64>,
-    /// `sum A_l'^T (p - o_l')`: the prior point in l's tentative frame (m), summed.
-    pub prior_l: Vector3<f64>,
-}
-
-impl Default for JointAccumulator {
-    fn default() -> Self {
-        JointAccumulator {
-            n: 0,
-            s: Matrix3::zeros(),
-            gu: Vector3::zeros(),
-            gl: Vector3::zeros(),
-            bb: 0.0,
-            n_prior: 0,
-            prior_u: Vector3::zeros(),
-            prior_l: Vector3::zeros(),
-        }
-    }
-}
-
-impl JointAccumulator {
-    /// Adds one frame: the parent's and the child's tentative frames (global, m).
-    #[inline]
-    pub fn add(&mut self, u: &Pose, l: &Pose) {
-        let b = l.origin - u.origin;
-        self.n += 1;
-        self.s += u.rotation.tr_mul(&l.rotation);
-        self.gu += u.rotation.tr_mul(&b);
-        self.gl += l.rotation.tr_mul(&b);
-        self.bb += b.norm_squared();
-    }
-
-    /// Adds the prior point `p` (global, m) of a frame where both frames exist.
-    #[inline]
-    pub fn add_prior(&mut self, u: &Pose, l: &Pose, p: &Vector3<f64>) {
-        self.n_prior += 1;
-        self.prior_u += u.local(p);
-        self.prior_l += l.local(p);
-    }
-
-    /// The sums of two disjoint sets of frames.
-    pub fn merge(mut self, o: &JointAccumulator) -> JointAccumulator {
-        self.n += o.n;
-        self.s += o.s;
-        self.gu += o.gu;
-        self.gl += o.gl;
-        self.bb += o.bb;
-        self.n_prior += o.n_prior;
-        self.prior_u += o.prior_u;
-        self.prior_l += o.prior_l;
-        self
-    }
-
-    /// The normal matrix `N = sum M^T M` (M = [A_u' -A_l']) and right-hand side `sum M^T b`.
-    pub fn normal_equations(&self) -> (Matrix6, Vector6) {
-        let n = self.n as f64;
-        let mut m = Matrix6::zeros();
-        for i in 0..3 {
-            m[(i, i)] = n;
-            m[(i + 3, i + 3)] = n;
-            for j in 0..3 {
-                m[(i, j + 3)] = -self.s[(i, j)];
-                m[(j + 3, i)] = -self.s[(i, j)];
-            }
-        }
-        let mut rhs = Vector6::zeros();
-        for i in 0..3 {
-            rhs[i] = self.gu[i];
-            rhs[i + 3] = -self.gl[i];
-        }
-        (m, rhs)
-    }
-
-    /// Mean squared Eq.-3 residual (m²) of the joint vectors `x = [r_un; r_ln]`, from the sums:
-    /// `(x^T N x - 2 x^T g + sum |b|^2) / n`. Rounding limits it to about `1e-16 |b|²`: an RMS
-    /// below about 1e-8 m reads as "zero".
-    pub fn mean_square_residual(&self, x: &Vector6) -> f64 {
-        if self.n == 0 {
-            return 0.0;
-        }
-        let (m, g) = self.normal_equations();
-        let ssr = (x.dot(&(m * x)) - 2.0 * x.dot(&g) + self.bb).max(0.0);
-        ssr / self.n as f64
-    }
-}
 
 /// Where the free direction of an undetermined joint centre was taken from.
 #[derive(Debug, Clone, PartialEq)]
@@ -145,7 +90,8 @@ pub enum FreeDirectionFix {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Undetermined {
     /// Unit direction of the free axis in the parent's tentative frame, one per free
-    /// direction (the parent's part of the 6-vector's null direction, normalised).
+    /// direction (the parent's part of the 6-vector's null direction, normalised; its sign
+    /// chosen so that its largest component is positive).
     pub axes_parent: Vec<Vector3<f64>>,
     /// For each: the worst-case shift (m) of the centre along that direction that a
     /// perturbation as large as the observed residual could cause, `rms * sqrt(n / sigma)`
@@ -204,35 +150,25 @@ pub fn solve_joint(
         return None;
     }
     let n = acc.n as f64;
-    let (m, g) = acc.normal_equations();
-    // N is symmetric positive semi-definite: its SVD is its eigendecomposition (U = V,
-    // singular values = eigenvalues). nalgebra's symmetric QR is markedly more accurate here
-    // than its general SVD (which loses ~1e-4 relative on such 6x6 systems).
-    let eig = (m / n).symmetric_eigen();
-    let u = eig.eigenvectors;
-    let sv = eig.eigenvalues.map(|e| e.max(0.0));
-    let mut order: [usize; 6] = [0, 1, 2, 3, 4, 5];
-    order.sort_by(|&a, &b| sv[b].total_cmp(&sv[a]));
-    let sigma: [f64; 6] = order.map(|i| sv[i]);
+    let (sigma, w) = normal_eigenpairs(&(acc.s / n));
     let smax = sigma[0];
-    let g = g / n;
-    let mn = m / n;
-    // Informative part: x = sum over the kept directions of v (v.g) / sigma, refined twice
-    // (x += N+ (g - N x)) so that rounding in the decomposition does not reach the answer.
+    let g = acc.normal_equations().1 / n;
+    // Informative part: x = sum over the kept directions of w (w.g) / sigma, refined twice
+    // (x += N+ (g - N x), the residual compensated) so that rounding in the decomposition does
+    // not reach the answer.
     let solve = |keep: &dyn Fn(usize) -> bool| {
         let pinv = |r: &Vector6| {
             let mut x = Vector6::zeros();
-            for (k, &i) in order.iter().enumerate() {
+            for k in 0..6 {
                 if keep(k) {
-                    let v = u.column(i);
-                    x += v * (v.dot(r) / sigma[k]);
+                    x += w[k] * (w[k].dot(r) / sigma[k]);
                 }
             }
             x
         };
         let mut x = pinv(&g);
         for _ in 0..2 {
-            x += pinv(&(g - mn * x));
+            x += pinv(&normal_residual(acc, &x));
         }
         x
     };
@@ -247,10 +183,16 @@ pub fn solve_joint(
     let free: Vec<usize> = (0..6)
         .filter(|&k| numerically_free(k) || (is_weak(k) && prior.is_some()))
         .collect();
+    // The parent's part of the 6-vector, normalised, its largest component positive (the sign
+    // of an eigenvector is arbitrary; this one does not depend on the decomposition's).
     let axis_of = |k: usize| {
-        let v = u.column(order[k]);
-        let vu = Vector3::new(v[0], v[1], v[2]);
-        vu.try_normalize(1e-300).unwrap_or(vu)
+        let vu = Vector3::new(w[k][0], w[k][1], w[k][2]);
+        let a = vu.try_normalize(1e-300).unwrap_or(vu);
+        if a[a.iamax()] < 0.0 {
+            -a
+        } else {
+            a
+        }
     };
     let weak: Vec<(Vector3<f64>, f64)> = (0..6)
         .filter(|&k| is_weak(k) && !free.contains(&k))
@@ -267,10 +209,9 @@ pub fn solve_joint(
         let mut axes_parent = Vec::new();
         let mut shift_bound_m = Vec::new();
         for &k in &free {
-            let v = u.column(order[k]).into_owned();
-            // x is orthogonal to the free directions, so this sets its component along v to
+            // x is orthogonal to the free directions, so this sets its component along w to
             // the reference's.
-            x += v * v.dot(&reference);
+            x += w[k] * w[k].dot(&reference);
             axes_parent.push(axis_of(k));
             shift_bound_m.push(rms / sigma[k].max(0.0).sqrt());
         }
@@ -303,9 +244,74 @@ fn stack(a: &Vector3<f64>, b: &Vector3<f64>) -> Vector6 {
     Vector6::new(a[0], a[1], a[2], b[0], b[1], b[2])
 }
 
+/// The eigenpairs of the normal matrix `[[I, −S̄], [−S̄ᵀ, I]]`, eigenvalues descending (clamped
+/// at 0) with unit eigenvectors, from the SVD `S̄ = U Σ Vᵀ` ([`svd3`], module documentation):
+/// `1 + σ_i` with `[u_i; −v_i] / √2`, `1 − σ_i` with `[u_i; v_i] / √2`. With non-finite sums
+/// every eigenvalue is NaN: every direction is then numerically free.
+fn normal_eigenpairs(s_bar: &Matrix3<f64>) -> ([f64; 6], [Vector6; 6]) {
+    let h = std::f64::consts::FRAC_1_SQRT_2;
+    let Some(Svd3 { u, sigma: sv, v }) = svd3(s_bar) else {
+        return ([f64::NAN; 6], std::array::from_fn(|k| Vector6::ith(k, 1.0)));
+    };
+    // σ descending: 1 + σ_0 ≥ 1 + σ_1 ≥ 1 + σ_2 ≥ 1 − σ_2 ≥ 1 − σ_1 ≥ 1 − σ_0.
+    let (ui, vi) = (
+        |i: usize| u.column(i).into_owned(),
+        |i: usize| v.column(i).into_owned(),
+    );
+    let plus = |i: usize| ((1.0 + sv[i]).max(0.0), stack(&ui(i), &-vi(i)) * h);
+    let minus = |i: usize| ((1.0 - sv[i]).max(0.0), stack(&ui(i), &vi(i)) * h);
+    let pairs = [plus(0), plus(1), plus(2), minus(2), minus(1), minus(0)];
+    (pairs.map(|p| p.0), pairs.map(|p| p.1))
+}
+
+/// The residual `(g − N x) / n` of the normal equations of `acc` at `x = [r_un; r_ln]`, each
+/// component a compensated dot product (Ogita, Rump & Oishi 2005, Dot2: as if computed in twice
+/// the working precision, then rounded once).
+fn normal_residual(acc: &JointAccumulator, x: &Vector6) -> Vector6 {
+    let n = acc.n as f64;
+    let mut r = Vector6::zeros();
+    for i in 0..3 {
+        // (g − N x)_i = gu_i − n x_i + sum_j S_ij x_(3+j);
+        // (g − N x)_(3+i) = −gl_i − n x_(3+i) + sum_j S_ji x_j.
+        let top = [
+            (acc.gu[i], 1.0),
+            (-n, x[i]),
+            (acc.s[(i, 0)], x[3]),
+            (acc.s[(i, 1)], x[4]),
+            (acc.s[(i, 2)], x[5]),
+        ];
+        let bottom = [
+            (-acc.gl[i], 1.0),
+            (-n, x[3 + i]),
+            (acc.s[(0, i)], x[0]),
+            (acc.s[(1, i)], x[1]),
+            (acc.s[(2, i)], x[2]),
+        ];
+        r[i] = dot2(&top) / n;
+        r[3 + i] = dot2(&bottom) / n;
+    }
+    r
+}
+
+/// `sum a_k b_k` with error-free products and sums (Dot2).
+fn dot2(terms: &[(f64, f64)]) -> f64 {
+    let (mut s, mut c) = (0.0f64, 0.0f64);
+    for &(a, b) in terms {
+        let p = a * b;
+        let pe = a.mul_add(b, -p);
+        let t = s + p;
+        let z = t - s;
+        let se = (s - (t - z)) + (p - z);
+        s = t;
+        c += pe + se;
+    }
+    s + c
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::estimate::frames::Pose;
     use nalgebra::Rotation3;
 
     fn rot(a: f64, b: f64, c: f64) -> Matrix3<f64> {

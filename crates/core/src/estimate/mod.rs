@@ -8,8 +8,9 @@
 //! - [`frames`]: Step 1 in one frame, the tentative frame of a segment (the paper's triad, or
 //!   a least-squares cluster fit);
 //! - [`tentative`]: Step 1 over a trial, for one segment or every segment of a model;
+//! - [`accumulator`]: the sums of Step 2's least squares for one joint, in one pass;
 //! - [`joints`]: Step 2 for one joint, the constant joint vectors `r_un`, `r_ln` of Eq. 3 from
-//!   its sums, with diagnostics and the handling of undetermined directions;
+//!   its sums (one 3x3 SVD), with diagnostics and the handling of undetermined directions;
 //! - [`joint_geometry`]: Step 2 over a model, with its warnings;
 //! - [`chain`]: the connected chain of Eq. 4–6 (link poses, segment lengths, joint centres);
 //! - [`anatomy`]: Step 3, anatomical frames and the [`Kinematics`] over them;
@@ -18,11 +19,13 @@
 //! - [`regression`]: Bell and Harrington hip-centre regressions;
 //! - [`vmarkers`]: validation by virtual markers (Eq. 8), summarised by [`stats`];
 //! - [`triad_check`]: how well-conditioned each triad is on a trial's markers;
-//! - [`euler`]: Euler angles of postures (x-y-z, z-x-y).
+//! - [`euler`]: Euler angles of postures (x-y-z, z-x-y);
+//! - [`svd3`]: the 3x3 singular value decomposition Step 2 rests on.
 //!
 //! Everything here is plain functions of plain data: no I/O, no file formats. Positions are in
 //! metres in the global (lab) frame unless a doc comment says otherwise.
 
+pub mod accumulator;
 pub mod anatomy;
 pub mod angles;
 pub mod calibration;
@@ -38,6 +41,7 @@ pub mod points;
 pub mod regression;
 pub mod resolve;
 pub mod stats;
+pub mod svd3;
 pub mod tentative;
 pub mod triad_check;
 pub mod vmarkers;
