@@ -166,13 +166,13 @@ landmarks = ["FH"]"#,
         .replace(r#"origin = "joint(hip)""#, r#"origin = "FH""#);
     let model = from_toml_str(&text, Path::new("landmark.toml")).unwrap();
     let f = fit(&sim.trial, &model, &FitOptions::default()).unwrap();
-    let msg = anatomical_kinematics(&sim.trial, &model, &f, &AnatomyOptions::default())
-        .unwrap_err()
-        .to_string();
+    let e = anatomical_kinematics(&sim.trial, &model, &f, &AnatomyOptions::default()).unwrap_err();
+    let msg = e.to_string();
     assert!(
-        msg.contains("segment thigh")
+        matches!(e, linkfit::estimate::AnatomyError::MarkerAbsent { .. })
+            && msg.contains("segment thigh")
             && msg.contains("marker FH is not in the trial")
-            && msg.contains("--static"),
+            && msg.contains("static calibration"),
         "{msg}"
     );
 }

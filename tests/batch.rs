@@ -96,7 +96,11 @@ fn a_folder_is_fitted_trial_by_trial_and_summed_up() {
     assert!(json["trials"][0]["seconds"].as_f64().unwrap() > 0.0);
     // A second run into the same folder is refused, then --force replaces it.
     let e = batch::prepare_output(&out, &inputs, false).unwrap_err();
-    assert!(e.to_string().contains("--force"), "{e}");
+    assert!(
+        matches!(e, batch::BatchError::OutputNotEmpty { .. })
+            && e.to_string().contains("replace linkfit's earlier outputs"),
+        "{e}"
+    );
     let removed = batch::prepare_output(&out, &inputs, true).unwrap();
     assert!(removed.iter().any(|p| p.ends_with("batch.json")));
     assert!(!out.join("walk").exists());

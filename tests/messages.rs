@@ -158,3 +158,101 @@ fn a_trial_missing_a_model_marker_names_it_and_suggests_a_map() {
     );
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// Library messages say what is wrong and what it needs, never a command-line flag: the command
+/// line adds the flag. Any `--word` inside a string literal of the library's sources (outside
+/// comments and test modules) fails this.
+#[test]
+fn library_messages_name_no_command_line_flag() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("crates");
+    let mut files = Vec::new();
+    let mut stack = vec![root];
+    while let Some(dir) = stack.pop() {
+        for e in std::fs::read_dir(&dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.extension().is_some_and(|x| x == "rs") {
+                files.push(p);
+            }
+        }
+    }
+    assert!(files.len() > 40, "{} source files", files.len());
+    let mut found = Vec::new();
+    for f in &files {
+        let text = std::fs::read_to_string(f).unwrap();
+        let code = text.split("#[cfg(test)]").next().unwrap_or("");
+        for (i, line) in code.lines().enumerate() {
+            let line = line.trim_start();
+            if line.starts_with("//") {
+                continue;
+            }
+            // The string literals of the line: every other piece between quotes.
+            for lit in line.split('"').skip(1).step_by(2) {
+                let flag = lit.match_indices("--").any(|(k, _)| {
+                    lit[k + 2..].starts_with(|c: char| c.is_ascii_lowercase())
+                        && (k == 0 || !lit[..k].ends_with(|c: char| c.is_alphanumeric()))
+                });
+                if flag {
+                    found.push(format!("{}:{}: {line}", f.display(), i + 1));
+                }
+            }
+        }
+    }
+    assert!(
+        found.is_empty(),
+        "library messages naming flags:\n{}",
+        found.join("\n")
+    );
+}
+
+#[test]
+fn the_command_line_adds_the_flag_to_use() {
+    let d = scratch("flags");
+    walk(&d, "walk.c3d");
+    // The paper's pelvis triad is fragile: the warning names the cluster method, the command
+    // line its flag; summary.json keeps the library's words.
+    let o = Command::new(env!("CARGO_BIN_EXE_linkfit"))
+        .current_dir(&d)
+        .args(["fit", "walk.c3d", MODEL[0], MODEL[1], "--out", "out"])
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains("fragile triad") && stdout.contains("is more robust (--frames cluster)"),
+        "{stdout}"
+    );
+    let summary = std::fs::read_to_string(d.join("out/summary.json")).unwrap();
+    assert!(summary.contains("fragile triad") && !summary.contains("--frames"));
+    // The output folder is not empty: replacing it is --force.
+    let again = Command::new(env!("CARGO_BIN_EXE_linkfit"))
+        .current_dir(&d)
+        .args(["fit", "walk.c3d", MODEL[0], MODEL[1], "--out", "out"])
+        .output()
+        .unwrap();
+    assert_says(
+        &(
+            again.status.code(),
+            String::from_utf8_lossy(&again.stderr).into_owned(),
+        ),
+        &["not empty", "(--force, or another --out)"],
+    );
+    // A landmark worn only in a static trial: --static.
+    let model = linkfit::model::builtin::source("paper-right-leg")
+        .unwrap()
+        .replace(
+            r#"markers = ["GT", "LE", "ME"]"#,
+            "markers = [\"GT\", \"LE\", \"ME\"]\nlandmarks = [\"FH\"]",
+        )
+        .replace(r#"origin = "joint(hip)""#, r#"origin = "FH""#);
+    std::fs::write(d.join("landmark.toml"), model).unwrap();
+    assert_says(
+        &fit(&d, &["walk.c3d", "--model", "landmark.toml"]),
+        &[
+            "marker FH is not in the trial",
+            "static calibration (--static TRIAL)",
+        ],
+    );
+    std::fs::remove_dir_all(&d).unwrap();
+}

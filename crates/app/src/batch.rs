@@ -23,18 +23,20 @@
 
 use std::collections::HashMap;
 use std::path::{Component, Path, PathBuf};
+use std::sync::Arc;
 use std::time::Instant;
 
 use rayon::prelude::*;
 
-use crate::pipeline::FitRequest;
+use crate::pipeline::{FitRequest, PipelineError};
 use linkfit_core::estimate::Fit;
 use linkfit_data::model::labels::LabelMap;
 use linkfit_data::Model;
 use linkfit_io::{Error, ErrorKind};
 
 /// The files a fit writes into its output folder (see [`linkfit_products::output::write_fit`]), and the
-/// report that may sit beside them. `--force` removes exactly these (and `batch.json`).
+/// report that may sit beside them. [`prepare_output`] with `force` removes exactly these (and
+/// `batch.json`).
 pub const KNOWN_OUTPUTS: &[&str] = &[
     "summary.json",
     "poses.csv",
@@ -63,7 +65,7 @@ pub struct BatchOptions {
 }
 
 /// The outcome of one trial of a batch.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize)]
 pub struct TrialResult {
     /// The trial file, as given.
     pub input: PathBuf,
@@ -74,6 +76,10 @@ pub struct TrialResult {
     /// The error message when the trial failed (names the file and what to do).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub error: Option<String>,
+    /// The error itself, when reading or fitting the trial failed (not writing it), for a
+    /// caller that adds its own advice (the command line names the flag to use).
+    #[serde(skip)]
+    pub cause: Option<Arc<PipelineError>>,
     /// Frames in the trial (0 when it could not be read).
     pub frames: usize,
     /// Wall time of this trial: read, fit and write (s).
@@ -88,7 +94,7 @@ impl TrialResult {
 }
 
 /// What `batch.json` holds: one entry per trial, in input order.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize)]
 pub struct BatchSummary {
     /// The model fitted.
     pub model: String,
@@ -114,13 +120,34 @@ pub enum BatchError {
         /// What is wrong and what to do.
         msg: String,
     },
-    /// The output folder is unsafe to write into (see [`prepare_output`]).
-    #[error("{}: {msg}", path.display())]
-    Output {
+    /// The output folder is one of the inputs.
+    #[error("{}: the output folder is the input file; the outputs need a folder of their own", path.display())]
+    OutputIsInput {
         /// The output folder.
         path: PathBuf,
-        /// What is wrong and what to do.
-        msg: String,
+    },
+    /// The output folder contains one of the inputs.
+    #[error("{}: the output folder contains the input {}; the outputs need a folder outside the inputs (inputs are never written into)", path.display(), input.display())]
+    OutputHoldsInput {
+        /// The output folder.
+        path: PathBuf,
+        /// The input inside it.
+        input: PathBuf,
+    },
+    /// The output folder is an existing file.
+    #[error("{}: exists and is a file, not a folder; the outputs need a folder", path.display())]
+    OutputIsFile {
+        /// The output folder.
+        path: PathBuf,
+    },
+    /// The output folder already holds files, and replacing linkfit's earlier outputs there was
+    /// not asked for.
+    #[error("{}: the output folder is not empty ({}); a new run's files would mix with these: replace linkfit's earlier outputs there, or choose another folder", path.display(), entries.join(", "))]
+    OutputNotEmpty {
+        /// The output folder.
+        path: PathBuf,
+        /// Some of what it holds (file names; the last entry may say how many more).
+        entries: Vec<String>,
     },
     /// Reading or writing failed.
     #[error(transparent)]
@@ -274,7 +301,7 @@ fn resolved(p: &Path) -> PathBuf {
 ///   removed);
 /// - it may not be an existing file;
 /// - when it already holds anything: without `force`, an error that lists some of what it holds
-///   and says to use `--force` or another folder; with `force`, linkfit's own outputs of an
+///   ([`BatchError::OutputNotEmpty`]); with `force`, linkfit's own outputs of an
 ///   earlier run are removed ([`KNOWN_OUTPUTS`] and `batch.json` in it, and the same files in
 ///   its sub-folders, which are removed when that empties them); anything else is left.
 ///
@@ -284,30 +311,22 @@ pub fn prepare_output(
     inputs: &[PathBuf],
     force: bool,
 ) -> Result<Vec<PathBuf>, BatchError> {
-    let unsafe_out = |msg: String| BatchError::Output {
-        path: out_dir.to_path_buf(),
-        msg,
-    };
+    let path = || out_dir.to_path_buf();
     let out_abs = resolved(out_dir);
     for input in inputs {
         let in_abs = resolved(input);
         if in_abs == out_abs {
-            return Err(unsafe_out(
-                "the output folder is the input file; give --out a folder of its own".into(),
-            ));
+            return Err(BatchError::OutputIsInput { path: path() });
         }
         if in_abs.starts_with(&out_abs) {
-            return Err(unsafe_out(format!(
-                "the output folder contains the input {}; give --out a folder outside the \
-                 inputs (inputs are never written into)",
-                input.display()
-            )));
+            return Err(BatchError::OutputHoldsInput {
+                path: path(),
+                input: input.clone(),
+            });
         }
     }
     if out_dir.exists() && !out_dir.is_dir() {
-        return Err(unsafe_out(
-            "exists and is a file, not a folder; give --out a folder".into(),
-        ));
+        return Err(BatchError::OutputIsFile { path: path() });
     }
     let mut removed = Vec::new();
     if out_dir.is_dir() {
@@ -322,12 +341,10 @@ pub fn prepare_output(
                 if entries.len() > 5 {
                     names.push(format!("and {} more", entries.len() - 5));
                 }
-                return Err(unsafe_out(format!(
-                    "the output folder is not empty ({}); a new run's files would mix with \
-                     these. Use --force to replace linkfit's earlier outputs there, or choose \
-                     another folder",
-                    names.join(", ")
-                )));
+                return Err(BatchError::OutputNotEmpty {
+                    path: path(),
+                    entries: names,
+                });
             }
             remove_known_outputs(out_dir, true, &mut removed)?;
         }
@@ -374,8 +391,8 @@ pub fn fit_one(
     model: &Model,
     opts: &BatchOptions,
     out: &Path,
-) -> Result<(Fit, Vec<PathBuf>), String> {
-    let trial = crate::pipeline::read_named(input).map_err(|e| e.to_string())?;
+) -> Result<(Fit, Vec<PathBuf>), TrialError> {
+    let trial = crate::pipeline::read_named(input).map_err(PipelineError::from)?;
     let req = FitRequest {
         trial: input.display().to_string(),
         ..opts.request.clone()
@@ -386,11 +403,28 @@ pub fn fit_one(
         opts.map.as_ref(),
         trial,
         opts.static_trial.clone(),
-    )
-    .map_err(|e| e.to_string())?;
-    let written = crate::pipeline::write_outputs(out, &fitted)
-        .map_err(|e| format!("writing the fit of {}: {e}", input.display()))?;
+    )?;
+    let written = crate::pipeline::write_outputs(out, &fitted).map_err(|e| TrialError::Write {
+        input: input.to_path_buf(),
+        error: e.to_string(),
+    })?;
     Ok((fitted.fit, written))
+}
+
+/// Why one trial of a batch failed.
+#[derive(Debug, thiserror::Error)]
+pub enum TrialError {
+    /// Reading or fitting it.
+    #[error(transparent)]
+    Fit(#[from] PipelineError),
+    /// Writing its outputs.
+    #[error("writing the fit of {}: {error}", input.display())]
+    Write {
+        /// The trial file.
+        input: PathBuf,
+        /// What went wrong.
+        error: String,
+    },
 }
 
 /// Fits every trial of `inputs` with `model`, each into its folder of [`output_folders`] under
@@ -416,13 +450,18 @@ where
         .zip(folders.par_iter())
         .map(|(input, out)| {
             let t = Instant::now();
-            let r = fit_one(input, model, opts, out);
+            let (frames, error, cause) = match fit_one(input, model, opts, out) {
+                Ok((f, _)) => (f.n_frames, None, None),
+                Err(TrialError::Fit(e)) => (0, Some(e.to_string()), Some(Arc::new(e))),
+                Err(e) => (0, Some(e.to_string()), None),
+            };
             let result = TrialResult {
                 input: input.clone(),
                 output: out.clone(),
-                status: if r.is_ok() { "ok" } else { "failed" },
-                frames: r.as_ref().map_or(0, |(f, _)| f.n_frames),
-                error: r.err(),
+                status: if error.is_none() { "ok" } else { "failed" },
+                frames,
+                error,
+                cause,
                 seconds: t.elapsed().as_secs_f64(),
             };
             progress(&result);

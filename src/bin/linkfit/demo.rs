@@ -83,7 +83,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         crate::report::write(&dir.join("report.html"), &fitted, None)?;
         if choice == FrameChoice::Triad {
             println!("── fit with the paper's triads ({}) ──", dir.display());
-            print!("{}", linkfit::output::summary_text(&fitted.fit));
+            print!(
+                "{}",
+                linkfit::output::summary_text_noting(&fitted.fit, &crate::advice::for_warning)
+            );
             println!();
         }
         rows.push((choice, dir, compare(&fitted.fit, &sim.truth)));

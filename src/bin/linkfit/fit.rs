@@ -148,7 +148,10 @@ fn run_single(
     }
     let written = linkfit::pipeline::write_outputs(&args.out, &fitted)
         .with_context(|| format!("writing the fit into {}", args.out.display()))?;
-    print!("{}", linkfit::output::summary_text(&fitted.fit));
+    print!(
+        "{}",
+        linkfit::output::summary_text_noting(&fitted.fit, &crate::advice::for_warning)
+    );
     print!(
         "{}",
         linkfit::output::conditioning_text(&fitted.conditioning, &fitted.model)
@@ -225,7 +228,8 @@ fn run_batch(
     };
     let progress = |r: &batch::TrialResult| {
         if let Some(e) = &r.error {
-            bar.suspend(|| eprintln!("failed: {e}"));
+            let flag = r.cause.as_deref().and_then(crate::advice::for_pipeline);
+            bar.suspend(|| eprintln!("failed: {}", crate::advice::with_flag(e, flag)));
         }
         bar.inc(1);
     };

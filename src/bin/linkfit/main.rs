@@ -4,6 +4,7 @@
 
 use clap::{Parser, Subcommand};
 
+mod advice;
 mod condition_args;
 mod convert;
 mod demo;
@@ -62,7 +63,10 @@ fn main() {
         Command::Demo(a) => demo::run(a),
     };
     if let Err(e) = result {
-        eprintln!("error: {e:#}");
+        eprintln!(
+            "error: {}",
+            advice::with_flag(format!("{e:#}"), advice::for_error(&e))
+        );
         std::process::exit(1);
     }
 }

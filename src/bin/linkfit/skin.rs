@@ -64,7 +64,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let fitted = linkfit::pipeline::run(&req)?;
     let (trial, model) = (&fitted.trial, &fitted.model);
     for w in &fitted.fit.warnings {
-        eprintln!("warning: {w}");
+        eprintln!(
+            "warning: {}",
+            crate::advice::with_flag(w, crate::advice::for_warning(w))
+        );
     }
     let opts = SkinOptions {
         amplitude_m: args.amplitude,

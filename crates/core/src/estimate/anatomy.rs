@@ -27,7 +27,7 @@ use super::frames::{Pose, SegmentFrames};
 use super::points::PointIdx;
 use super::regression::{hip_centre_from_points, pelvis_frame};
 use linkfit_data::model::{
-    AnatomicalFrameDef, Axis, AxisDef, Model, Point, RegressionMethod, Side,
+    AnatomicalFrameDef, Axis, AxisDef, HipRegression, Model, Point, RegressionMethod, Side,
 };
 use linkfit_data::trial::Trial;
 
@@ -82,6 +82,21 @@ pub enum AnatomyError {
         point: String,
         /// Why (a marker absent from the trial, never present with the frame).
         why: String,
+    },
+    /// A marker or landmark of an anatomical frame, or of a regression, is not in the trial: a
+    /// landmark worn only in a static trial is reconstructed from a static calibration
+    /// ([`super::calibration`]).
+    #[error("{source_name}: segment {segment}: {point} is never available: marker {marker} is not in the trial; a landmark worn only in a static trial is reconstructed from a static calibration")]
+    MarkerAbsent {
+        /// The trial's source.
+        source_name: String,
+        /// The segment.
+        segment: String,
+        /// The point's role and the point as written in the model: `origin FH`,
+        /// `first axis (from) mid(LE, ME)`, `joint hip regression r_asis r-ASIS`...
+        point: String,
+        /// The marker absent from the trial.
+        marker: String,
     },
     /// An anatomical frame definition is degenerate on this trial.
     #[error("{source_name}: segment {segment}: degenerate anatomical frame: {what}")]
@@ -177,15 +192,23 @@ struct Points<'a> {
     regression_local: Vec<Option<Vector3<f64>>>,
 }
 
+/// Why a named point has no position in a link frame.
+enum Unavailable {
+    /// A marker it is made of is not in the trial.
+    Absent(String),
+    /// Something else, in a sentence.
+    Other(String),
+}
+
 impl Points<'_> {
     /// The point's trajectory (global, m), or why it cannot have one.
-    fn trajectory(&self, p: &Point) -> Result<Vec<Option<Vector3<f64>>>, String> {
+    fn trajectory(&self, p: &Point) -> Result<Vec<Option<Vector3<f64>>>, Unavailable> {
         match p {
             Point::Joint(j) => {
                 let ji = self
                     .model
                     .joint_index(j)
-                    .ok_or_else(|| format!("joint {j} is not in the model"))?;
+                    .ok_or_else(|| Unavailable::Other(format!("joint {j} is not in the model")))?;
                 let joint = &self.joints[ji];
                 let parent = self.links[joint.parent];
                 if let Some(r) = self.regression_local[ji] {
@@ -197,24 +220,52 @@ impl Points<'_> {
                     &joint.r_parent,
                 ))
             }
-            Point::Marker(_) | Point::Mid(_) => self.marker_trajectory(p),
+            Point::Marker(_) | Point::Mid(_) => {
+                let idx = PointIdx::resolve(p, self.trial).map_err(Unavailable::Absent)?;
+                let k = self.trial.markers.n_markers();
+                let raw = self.trial.markers.raw_metres();
+                Ok((0..self.trial.n_frames())
+                    .map(|t| idx.eval(&raw[t * k..(t + 1) * k]).ok())
+                    .collect())
+            }
         }
     }
 
-    fn marker_trajectory(&self, point: &Point) -> Result<Vec<Option<Vector3<f64>>>, String> {
-        let idx = PointIdx::resolve(point, self.trial).map_err(|m| {
-            format!("marker {m} is not in the trial (a landmark worn only in a static trial is reconstructed with --static)")
-        })?;
-        let k = self.trial.markers.n_markers();
-        let raw = self.trial.markers.raw_metres();
-        Ok((0..self.trial.n_frames())
-            .map(|t| idx.eval(&raw[t * k..(t + 1) * k]).ok())
-            .collect())
-    }
-
-    /// The mean of the point in the link frame of segment `s` (m) and the frames used.
-    fn local_mean(&self, s: usize, p: &Point) -> Result<(Vector3<f64>, usize), String> {
-        let traj = self.trajectory(p)?;
+    /// The mean of point `p` in the link frame of segment `s` (m), or the error naming the
+    /// segment (`segment`, the point's owner in messages), the role and the point.
+    fn local_mean(
+        &self,
+        s: usize,
+        p: &Point,
+        segment: &str,
+        role: &str,
+    ) -> Result<Vector3<f64>, AnatomyError> {
+        let (source_name, segment, role, point) = (
+            self.trial.source_name(),
+            segment.to_string(),
+            role.to_string(),
+            p.to_string(),
+        );
+        let traj = match self.trajectory(p) {
+            Ok(t) => t,
+            Err(Unavailable::Absent(marker)) => {
+                return Err(AnatomyError::MarkerAbsent {
+                    source_name,
+                    segment,
+                    point: format!("{role} {point}"),
+                    marker,
+                })
+            }
+            Err(Unavailable::Other(why)) => {
+                return Err(AnatomyError::PointUnavailable {
+                    source_name,
+                    segment,
+                    role,
+                    point,
+                    why,
+                })
+            }
+        };
         let mut sum = Vector3::zeros();
         let mut k = 0usize;
         for (pose, x) in self.links[s].iter().zip(&traj) {
@@ -224,9 +275,15 @@ impl Points<'_> {
             }
         }
         if k == 0 {
-            return Err("never present in a frame where the segment has a pose".into());
+            return Err(AnatomyError::PointUnavailable {
+                source_name,
+                segment,
+                role,
+                point,
+                why: "never present in a frame where the segment has a pose".into(),
+            });
         }
-        Ok((sum / k as f64, k))
+        Ok(sum / k as f64)
     }
 }
 
@@ -387,7 +444,6 @@ fn kinematics(
     joints: &[ChainJoint],
     opts: &AnatomyOptions,
 ) -> Result<Kinematics, AnatomyError> {
-    let src = trial.source_name();
     let mut points = Points {
         trial,
         model,
@@ -399,78 +455,20 @@ fn kinematics(
     let mut regressions = Vec::new();
     for (ji, j) in model.joints.iter().enumerate() {
         let Some(r) = &j.regression else { continue };
-        let pelvis = &model.segments[j.parent].name;
-        let unavailable = |role: &str, p: &Point, why: String| AnatomyError::PointUnavailable {
-            source_name: src.clone(),
-            segment: pelvis.clone(),
-            role: format!("joint {} regression {role}", j.name),
-            point: p.to_string(),
-            why,
-        };
-        let get = |role: &str, p: &Point| {
-            points
-                .local_mean(j.parent, p)
-                .map(|(v, _)| v)
-                .map_err(|why| unavailable(role, p, why))
-        };
-        let ra = get("r_asis", &r.r_asis)?;
-        let la = get("l_asis", &r.l_asis)?;
-        let ps = match &r.psis {
-            Some(p) => get("psis", p)?,
-            None => {
-                return Err(AnatomyError::Degenerate {
-                    source_name: src.clone(),
-                    segment: pelvis.clone(),
-                    what: format!("joint {}: the regression needs a psis point", j.name),
-                })
-            }
-        };
-        let Some((c, pw, pd)) = hip_centre_from_points(r.method, j.side, &ra, &la, &ps) else {
-            return Err(AnatomyError::Degenerate {
-                source_name: src.clone(),
-                segment: pelvis.clone(),
-                what: format!(
-                    "joint {} regression: the ASIS coincide or the PSIS point is on the inter-ASIS line (pelvis frame undefined)",
-                    j.name
-                ),
-            });
-        };
-        debug_assert!(pelvis_frame(&ra, &la, &ps).is_some());
-        let fitted = joints[ji].r_parent;
+        let report = regression_report(&points, ji, r)?;
         if r.use_for_frames {
-            points.regression_local[ji] = Some(c);
+            points.regression_local[ji] = Some(Vector3::from(report.centre_parent_m));
         }
-        regressions.push(RegressionReport {
-            joint: j.name.clone(),
-            method: r.method,
-            side: j.side,
-            pelvic_width_m: pw,
-            pelvic_depth_m: pd,
-            centre_parent_m: [c.x, c.y, c.z],
-            fit_centre_parent_m: [fitted.x, fitted.y, fitted.z],
-            distance_m: (c - fitted).norm(),
-            used_for_frames: r.use_for_frames,
-        });
+        regressions.push(report);
     }
-
     let anatomical = model.has_anatomical_frames() && !opts.tentative;
     let mut segments = Vec::with_capacity(model.segments.len());
     for (si, (seg, link)) in model.segments.iter().zip(links).enumerate() {
         let transform = match (&seg.anatomical, anatomical) {
             (Some(def), true) => {
-                let local = |role: &str, p: &Point| {
-                    points.local_mean(si, p).map(|(v, _)| v).map_err(|why| {
-                        AnatomyError::PointUnavailable {
-                            source_name: src.clone(),
-                            segment: seg.name.clone(),
-                            role: role.to_string(),
-                            point: p.to_string(),
-                            why,
-                        }
-                    })
-                };
+                let local = |role: &str, p: &Point| points.local_mean(si, p, &seg.name, role);
                 let degenerate = |what: String| AnatomyError::Degenerate {
-                    source_name: src.clone(),
+                    source_name: trial.source_name(),
                     segment: seg.name.clone(),
                     what,
                 };
@@ -515,5 +513,59 @@ fn kinematics(
         segments,
         joints,
         regressions,
+    })
+}
+
+/// The hip-centre regression `r` of joint `ji` over its parent's (the pelvis') mean points, and
+/// how far Step 2's centre lies from it.
+fn regression_report(
+    points: &Points<'_>,
+    ji: usize,
+    r: &HipRegression,
+) -> Result<RegressionReport, AnatomyError> {
+    let j = &points.model.joints[ji];
+    let pelvis = &points.model.segments[j.parent].name;
+    let degenerate = |what: String| AnatomyError::Degenerate {
+        source_name: points.trial.source_name(),
+        segment: pelvis.clone(),
+        what,
+    };
+    let get = |role: &str, p: &Point| {
+        points.local_mean(
+            j.parent,
+            p,
+            pelvis,
+            &format!("joint {} regression {role}", j.name),
+        )
+    };
+    let ra = get("r_asis", &r.r_asis)?;
+    let la = get("l_asis", &r.l_asis)?;
+    let ps = match &r.psis {
+        Some(p) => get("psis", p)?,
+        None => {
+            return Err(degenerate(format!(
+                "joint {}: the regression needs a psis point",
+                j.name
+            )))
+        }
+    };
+    let Some((c, pw, pd)) = hip_centre_from_points(r.method, j.side, &ra, &la, &ps) else {
+        return Err(degenerate(format!(
+            "joint {} regression: the ASIS coincide or the PSIS point is on the inter-ASIS line (pelvis frame undefined)",
+            j.name
+        )));
+    };
+    debug_assert!(pelvis_frame(&ra, &la, &ps).is_some());
+    let fitted = points.joints[ji].r_parent;
+    Ok(RegressionReport {
+        joint: j.name.clone(),
+        method: r.method,
+        side: j.side,
+        pelvic_width_m: pw,
+        pelvic_depth_m: pd,
+        centre_parent_m: [c.x, c.y, c.z],
+        fit_centre_parent_m: [fitted.x, fitted.y, fitted.z],
+        distance_m: (c - fitted).norm(),
+        used_for_frames: r.use_for_frames,
     })
 }

@@ -125,7 +125,7 @@ impl std::fmt::Display for ClusterMismatch {
             change_mm,
             tolerance_mm,
         } = self;
-        write!(f, "{source_name}: segment {segment}: the cluster does not match the static trial {static_source}: marker {marker} is {distance_mm:.1} mm from {other} here but {static_mm:.1} mm in the static trial ({change_mm:+.1} mm, tolerance {tolerance_mm:.1} mm); check the labels, use the static trial of this session, or allow more with --cluster-tolerance-mm")
+        write!(f, "{source_name}: segment {segment}: the cluster does not match the static trial {static_source}: marker {marker} is {distance_mm:.1} mm from {other} here but {static_mm:.1} mm in the static trial ({change_mm:+.1} mm, tolerance {tolerance_mm:.1} mm); check the labels, use the static trial of this session, or allow a larger cluster tolerance")
     }
 }
 

@@ -10,8 +10,9 @@ pub enum FitError {
         /// The trial's source.
         source_name: String,
     },
-    /// Model markers are not among the trial's labels.
-    #[error("{source_name}: model {model} needs markers absent from the trial: {} (use --map to rename the file's labels)", markers.join(", "))]
+    /// Model markers are not among the trial's labels: the file names them otherwise (a label
+    /// map renames them) or lacks them.
+    #[error("{source_name}: model {model} needs markers absent from the trial: {}; if the file names them otherwise, rename its labels to the model's with a label map", markers.join(", "))]
     MarkersAbsent {
         /// The trial's source.
         source_name: String,

@@ -88,7 +88,7 @@ impl std::fmt::Display for Warning {
                 min_altitude_m,
             } => write!(
                 f,
-                "segment {segment}: fragile triad (incenter {:.1} mm from the centroid, smallest altitude {:.1} mm): marker noise swings its x' axis; the cluster method (--frames cluster) is more robust",
+                "segment {segment}: fragile triad (incenter {:.1} mm from the centroid, smallest altitude {:.1} mm): marker noise swings its x' axis; the cluster method (a least-squares fit of all the segment's markers) is more robust",
                 incenter_centroid_m * 1e3,
                 min_altitude_m * 1e3
             ),

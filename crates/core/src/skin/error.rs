@@ -42,7 +42,7 @@ pub enum SkinError {
         given: Vec<String>,
     },
     /// A marker of the frame is not among the trial's labels.
-    #[error("{source_name}: segment {segment}: marker {marker} is not in the trial (use --map to rename the file's labels)")]
+    #[error("{source_name}: segment {segment}: marker {marker} is not in the trial; if the file names it otherwise, rename its labels to the model's with a label map")]
     MarkerAbsent {
         /// The trial's source.
         source_name: String,

@@ -1,12 +1,10 @@
 //! Checking models: the structure of a model file (a tree, markers where they belong, joints
-//! that match the tree), and the conditioning of each triad on a trial's markers.
+//! that match the tree, points that name what their segment has).
 //!
-//! The structural check runs when a model is loaded ([`crate::model::file::from_toml_str`]); its
-//! errors name the file, the line, and the segment, joint or marker. The conditioning check
-//! ([`triad_conditions`]) needs marker positions and runs on a trial: a triad whose triangle is
-//! nearly equilateral (incenter close to centroid, so that the tentative x' axis is the direction
-//! between two points millimetres apart) or nearly flat (normal z' ill-defined) turns marker noise
-//! into large posture errors, and the check says so with numbers.
+//! The check runs when a model is loaded ([`crate::model::file::from_toml_str`]); its errors
+//! name the file, the line, and the segment, joint or marker. How well each triad is
+//! conditioned needs marker positions, so it runs on a trial, in the estimation core
+//! (`linkfit_core::estimate::triad_conditions`).
 
 use std::collections::HashMap;
 use std::path::Path;

@@ -26,7 +26,7 @@ pub use conditioning::{add_conditioning, conditioning_json, conditioning_text};
 pub use kinematics::{fit_with_kinematic_poses, kinematics_angles_csv, step3_json};
 pub use summary::{read_input, record_input, summary_json};
 pub use tables::{angles_csv, joint_centre_trial, poses_csv, vmarker_trial};
-pub use text::summary_text;
+pub use text::{summary_text, summary_text_noting};
 
 /// What a fit's output folder holds beyond the fit itself.
 #[derive(Clone, Copy, Default)]

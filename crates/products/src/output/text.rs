@@ -2,12 +2,18 @@
 
 use std::fmt::Write;
 
-use linkfit_core::estimate::Fit;
+use linkfit_core::estimate::{Fit, Warning};
 
 /// The summary: joints (residual RMS in mm, condition, frames used), segment lengths,
 /// v-marker errors per marker and per segment (mean ± SD and mean ± variance in cm, as the
 /// paper prints them), missing frames and warnings.
 pub fn summary_text(fit: &Fit) -> String {
+    summary_text_noting(fit, &|_| None)
+}
+
+/// [`summary_text`] with `note(w)`, when it gives one, added in parentheses after warning `w`
+/// (the command line adds which flag to use).
+pub fn summary_text_noting(fit: &Fit, note: &dyn Fn(&Warning) -> Option<&'static str>) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -94,7 +100,11 @@ pub fn summary_text(fit: &Fit) -> String {
     if !fit.warnings.is_empty() {
         let _ = writeln!(s, "\nwarnings:");
         for w in &fit.warnings {
-            let _ = writeln!(s, "  - {w}");
+            match note(w) {
+                Some(n) => writeln!(s, "  - {w} ({n})"),
+                None => writeln!(s, "  - {w}"),
+            }
+            .ok();
         }
     }
     s
