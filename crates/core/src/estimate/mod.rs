@@ -48,8 +48,8 @@ pub mod vmarkers;
 pub mod warning;
 
 pub use anatomy::{
-    anatomical_kinematics, AnatomicalSegment, AnatomyError, AnatomyOptions, FrameKind, Kinematics,
-    RegressionReport,
+    anatomical_kinematics, kinematics_from_links, AnatomicalSegment, AnatomyError, AnatomyOptions,
+    FrameKind, Kinematics, RegressionReport,
 };
 pub use angles::JointAngles;
 pub use calibration::{
