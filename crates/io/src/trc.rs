@@ -521,6 +521,53 @@ struct Header {
     values_line: usize,
 }
 
+/// The header names of line 2 and their values on line 3.
+struct HeaderCells<'a> {
+    path: &'a Path,
+    names: Vec<String>,
+    values: Vec<String>,
+    /// The number of the line of values.
+    line: usize,
+}
+
+impl HeaderCells<'_> {
+    /// The value under `name` (case-insensitive), if any.
+    fn field(&self, name: &str) -> Option<&str> {
+        self.names
+            .iter()
+            .position(|n| n.eq_ignore_ascii_case(name))
+            .and_then(|i| self.values.get(i))
+            .map(String::as_str)
+    }
+
+    /// The value under `name` as a positive number; an error when it is something else.
+    fn positive(&self, name: &str) -> Result<Option<f64>, Error> {
+        match self.field(name) {
+            None => Ok(None),
+            Some(v) => match v.parse::<f64>() {
+                Ok(x) if x.is_finite() && x > 0.0 => Ok(Some(x)),
+                _ => Err(line_err(
+                    self.path,
+                    self.line,
+                    format!("{name} {v:?} is not a positive number"),
+                )),
+            },
+        }
+    }
+
+    /// The value under `name` as a count (an integer, possibly written as a float), if it is one.
+    fn count(&self, name: &str) -> Option<u64> {
+        self.field(name).and_then(|v| {
+            v.parse::<u64>().ok().or_else(|| {
+                v.parse::<f64>()
+                    .ok()
+                    .filter(|x| x.fract() == 0.0 && *x >= 0.0 && *x < 1e15)
+                    .map(|x| x as u64)
+            })
+        })
+    }
+}
+
 /// How many samples had something odd, and the first line where one did.
 #[derive(Default)]
 struct Tally {
@@ -617,12 +664,58 @@ impl<'a> Parser<'a> {
 
     /// Lines 1–3: `PathFileType`, the header names and their values.
     fn header(&mut self, lines: &mut Lines<'a>) -> Result<Header, Error> {
-        let path = self.path;
-        // Line 1: PathFileType.
+        let sep = self.path_file_type(lines)?;
+        let cells = self.header_cells(lines, sep)?;
+        let n3 = cells.line;
+        let rate = match cells.positive("DataRate")? {
+            Some(r) => r,
+            None => match cells.positive("CameraRate")? {
+                Some(r) => {
+                    self.warnings.push(format!(
+                        "line {n3}: no DataRate value; using CameraRate {r} Hz"
+                    ));
+                    r
+                }
+                None => {
+                    return Err(line_err(
+                        self.path,
+                        n3,
+                        "no DataRate value (the point rate)",
+                    ))
+                }
+            },
+        };
+        let units = match cells.field("Units") {
+            Some(u) => LengthUnit::parse(u).ok_or_else(|| {
+                line_err(
+                    self.path,
+                    n3,
+                    format!("Units {u:?} is not a length unit linkfit knows (mm, cm, m)"),
+                )
+            })?,
+            None => {
+                self.warnings
+                    .push(format!("line {n3}: no Units value; assuming mm"));
+                LengthUnit::Mm
+            }
+        };
+        Ok(Header {
+            sep,
+            rate,
+            units,
+            frames: cells.count("NumFrames"),
+            markers: cells.count("NumMarkers"),
+            values_line: n3,
+        })
+    }
+
+    /// Line 1: `PathFileType`. The cell separator: tab, or comma when the line has commas and
+    /// no tab.
+    fn path_file_type(&self, lines: &mut Lines<'a>) -> Result<u8, Error> {
         let (_, l1) = lines.next().unwrap_or((1, b""));
         if !text(l1).to_ascii_lowercase().starts_with("pathfiletype") {
             return Err(line_err(
-                path,
+                self.path,
                 1,
                 format!(
                     "not a TRC file: expected `PathFileType`, found {:?}",
@@ -630,15 +723,18 @@ impl<'a> Parser<'a> {
                 ),
             ));
         }
-        let sep = if l1.contains(&b'\t') {
+        Ok(if l1.contains(&b'\t') {
             b'\t'
         } else if l1.contains(&b',') {
             b','
         } else {
             b'\t'
-        };
+        })
+    }
 
-        // Lines 2 and 3: header names and values.
+    /// Lines 2 and 3: the header names and their values.
+    fn header_cells(&self, lines: &mut Lines<'a>, sep: u8) -> Result<HeaderCells<'a>, Error> {
+        let path = self.path;
         let (n2, l2) = lines.next().ok_or_else(|| {
             line_err(path, 2, "file ends after line 1; expected the header names (DataRate, CameraRate, NumFrames, NumMarkers, Units, ...)")
         })?;
@@ -661,69 +757,11 @@ impl<'a> Parser<'a> {
             )
         })?;
         let values: Vec<String> = cells(l3, sep).map(text).filter(|s| !s.is_empty()).collect();
-        let field = |name: &str| -> Option<&str> {
-            names
-                .iter()
-                .position(|n| n.eq_ignore_ascii_case(name))
-                .and_then(|i| values.get(i))
-                .map(String::as_str)
-        };
-        let positive = |name: &str| -> Result<Option<f64>, Error> {
-            match field(name) {
-                None => Ok(None),
-                Some(v) => match v.parse::<f64>() {
-                    Ok(x) if x.is_finite() && x > 0.0 => Ok(Some(x)),
-                    _ => Err(line_err(
-                        path,
-                        n3,
-                        format!("{name} {v:?} is not a positive number"),
-                    )),
-                },
-            }
-        };
-        let rate = match positive("DataRate")? {
-            Some(r) => r,
-            None => match positive("CameraRate")? {
-                Some(r) => {
-                    self.warnings.push(format!(
-                        "line {n3}: no DataRate value; using CameraRate {r} Hz"
-                    ));
-                    r
-                }
-                None => return Err(line_err(path, n3, "no DataRate value (the point rate)")),
-            },
-        };
-        let units = match field("Units") {
-            Some(u) => LengthUnit::parse(u).ok_or_else(|| {
-                line_err(
-                    path,
-                    n3,
-                    format!("Units {u:?} is not a length unit linkfit knows (mm, cm, m)"),
-                )
-            })?,
-            None => {
-                self.warnings
-                    .push(format!("line {n3}: no Units value; assuming mm"));
-                LengthUnit::Mm
-            }
-        };
-        let count = |name: &str| -> Option<u64> {
-            field(name).and_then(|v| {
-                v.parse::<u64>().ok().or_else(|| {
-                    v.parse::<f64>()
-                        .ok()
-                        .filter(|x| x.fract() == 0.0 && *x >= 0.0 && *x < 1e15)
-                        .map(|x| x as u64)
-                })
-            })
-        };
-        Ok(Header {
-            sep,
-            rate,
-            units,
-            frames: count("NumFrames"),
-            markers: count("NumMarkers"),
-            values_line: n3,
+        Ok(HeaderCells {
+            path,
+            names,
+            values,
+            line: n3,
         })
     }
 

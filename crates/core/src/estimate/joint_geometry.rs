@@ -62,36 +62,15 @@ pub fn joint_geometry(
     tentative: &TentativeFrames,
     opts: &FitOptions,
 ) -> Result<(Vec<JointSolution>, Vec<Warning>), FitError> {
-    // A joint whose centre is a point of its child's triad (`joint(NAME)`, a regression's
-    // centre): accumulated with that centre as its "prior", to pin the solution to it below.
-    let pinned = |j: &Joint| -> Option<PointIdx> {
-        let point = Point::Joint(j.name.clone());
-        match &model.segments[j.child].frame {
-            FrameMethod::Triad(points) if points.contains(&point) => {
-                PointIdx::resolve_in(&point, trial, model).ok()
-            }
-            _ => None,
+    let accumulate = |j: &Joint| {
+        let (parent, child) = (&tentative.segments[j.parent], &tentative.segments[j.child]);
+        match pinned_centre(trial, model, j) {
+            Some(centre) => (true, accumulate_with(trial, parent, child, Some(&centre))),
+            None => (
+                false,
+                accumulate_joint(trial, parent, child, j.prior.as_ref()),
+            ),
         }
-    };
-    let accumulate = |j: &Joint| match pinned(j) {
-        Some(centre) => (
-            true,
-            accumulate_with(
-                trial,
-                &tentative.segments[j.parent],
-                &tentative.segments[j.child],
-                Some(&centre),
-            ),
-        ),
-        None => (
-            false,
-            accumulate_joint(
-                trial,
-                &tentative.segments[j.parent],
-                &tentative.segments[j.child],
-                j.prior.as_ref(),
-            ),
-        ),
     };
     let accs: Vec<(bool, JointAccumulator)> = if opts.parallel {
         model.joints.par_iter().map(accumulate).collect()
@@ -115,37 +94,62 @@ pub fn joint_geometry(
                 child: model.segments[j.child].name.clone(),
             });
         };
-        if let Some(u) = &sol.undetermined {
-            warnings.push(Warning::Undetermined {
-                joint: j.name.clone(),
-                axes_parent: u.axes_parent.iter().map(|a| [a.x, a.y, a.z]).collect(),
-                shift_bound_m: u.shift_bound_m.clone(),
-                fixed_by: match &u.fixed_by {
-                    FreeDirectionFix::Prior(p) => format!("prior {p}"),
-                    FreeDirectionFix::OriginsMidpoint => "midpoint of the frames' origins".into(),
-                },
-                prior_unavailable: u.prior_unavailable,
-            });
-        }
-        if !sol.weak.is_empty() {
-            warnings.push(Warning::WeaklyDetermined {
-                joint: j.name.clone(),
-                axes_parent: sol.weak.iter().map(|(a, _)| [a.x, a.y, a.z]).collect(),
-                shift_bound_m: sol.weak.iter().map(|(_, b)| *b).collect(),
-            });
-        }
-        for (seg, r) in [(j.parent, sol.r_parent), (j.child, sol.r_child)] {
-            if r.norm() > opts.far_centre_m {
-                warnings.push(Warning::FarCentre {
-                    joint: j.name.clone(),
-                    segment: model.segments[seg].name.clone(),
-                    distance_m: r.norm(),
-                });
-            }
-        }
+        warnings.extend(solution_warnings(model, j, &sol, opts));
         solutions.push(sol);
     }
     Ok((solutions, warnings))
+}
+
+/// The centre of a joint that is a point of its child's triad (`joint(NAME)`, a regression's
+/// centre), resolved: Step 2 accumulates it as the joint's "prior", to pin the solution to it.
+fn pinned_centre(trial: &Trial, model: &Model, j: &Joint) -> Option<PointIdx> {
+    let point = Point::Joint(j.name.clone());
+    match &model.segments[j.child].frame {
+        FrameMethod::Triad(points) if points.contains(&point) => {
+            PointIdx::resolve_in(&point, trial, model).ok()
+        }
+        _ => None,
+    }
+}
+
+/// What the user should know about joint `j`'s solution: undetermined or weakly determined
+/// directions, a joint vector longer than `opts.far_centre_m`.
+fn solution_warnings(
+    model: &Model,
+    j: &Joint,
+    sol: &JointSolution,
+    opts: &FitOptions,
+) -> Vec<Warning> {
+    let mut warnings = Vec::new();
+    if let Some(u) = &sol.undetermined {
+        warnings.push(Warning::Undetermined {
+            joint: j.name.clone(),
+            axes_parent: u.axes_parent.iter().map(|a| [a.x, a.y, a.z]).collect(),
+            shift_bound_m: u.shift_bound_m.clone(),
+            fixed_by: match &u.fixed_by {
+                FreeDirectionFix::Prior(p) => format!("prior {p}"),
+                FreeDirectionFix::OriginsMidpoint => "midpoint of the frames' origins".into(),
+            },
+            prior_unavailable: u.prior_unavailable,
+        });
+    }
+    if !sol.weak.is_empty() {
+        warnings.push(Warning::WeaklyDetermined {
+            joint: j.name.clone(),
+            axes_parent: sol.weak.iter().map(|(a, _)| [a.x, a.y, a.z]).collect(),
+            shift_bound_m: sol.weak.iter().map(|(_, b)| *b).collect(),
+        });
+    }
+    for (seg, r) in [(j.parent, sol.r_parent), (j.child, sol.r_child)] {
+        if r.norm() > opts.far_centre_m {
+            warnings.push(Warning::FarCentre {
+                joint: j.name.clone(),
+                segment: model.segments[seg].name.clone(),
+                distance_m: r.norm(),
+            });
+        }
+    }
+    warnings
 }
 
 /// Step 2 for a joint whose centre is a point of its child's triad: the centre is known in every

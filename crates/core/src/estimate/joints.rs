@@ -150,30 +150,11 @@ pub fn solve_joint(
         return None;
     }
     let n = acc.n as f64;
-    let (sigma, w) = normal_eigenpairs(&(acc.s / n));
+    let eig = Eigenpairs::of(acc);
+    let (sigma, w) = (&eig.sigma, &eig.w);
     let smax = sigma[0];
-    let g = acc.normal_equations().1 / n;
-    // Informative part: x = sum over the kept directions of w (w.g) / sigma, refined twice
-    // (x += N+ (g - N x), the residual compensated) so that rounding in the decomposition does
-    // not reach the answer.
-    let solve = |keep: &dyn Fn(usize) -> bool| {
-        let pinv = |r: &Vector6| {
-            let mut x = Vector6::zeros();
-            for k in 0..6 {
-                if keep(k) {
-                    x += w[k] * (w[k].dot(r) / sigma[k]);
-                }
-            }
-            x
-        };
-        let mut x = pinv(&g);
-        for _ in 0..2 {
-            x += pinv(&normal_residual(acc, &x));
-        }
-        x
-    };
     let numerically_free = |k: usize| sigma[k].is_nan() || sigma[k] <= UNDETERMINED_REL * smax;
-    let mut x = solve(&|k| !numerically_free(k));
+    let mut x = eig.solve(acc, &|k| !numerically_free(k));
     let rms = acc.mean_square_residual(&x).sqrt();
     let prior = (acc.n_prior > 0 && prior_name.is_some()).then(|| {
         let np = acc.n_prior as f64;
@@ -183,24 +164,13 @@ pub fn solve_joint(
     let free: Vec<usize> = (0..6)
         .filter(|&k| numerically_free(k) || (is_weak(k) && prior.is_some()))
         .collect();
-    // The parent's part of the 6-vector, normalised, its largest component positive (the sign
-    // of an eigenvector is arbitrary; this one does not depend on the decomposition's).
-    let axis_of = |k: usize| {
-        let vu = Vector3::new(w[k][0], w[k][1], w[k][2]);
-        let a = vu.try_normalize(1e-300).unwrap_or(vu);
-        if a[a.iamax()] < 0.0 {
-            -a
-        } else {
-            a
-        }
-    };
     let weak: Vec<(Vector3<f64>, f64)> = (0..6)
         .filter(|&k| is_weak(k) && !free.contains(&k))
-        .map(|k| (axis_of(k), rms / sigma[k].sqrt()))
+        .map(|k| (eig.axis_parent(k), rms / sigma[k].sqrt()))
         .collect();
     let mut undetermined = None;
     if !free.is_empty() {
-        x = solve(&|k| !free.contains(&k));
+        x = eig.solve(acc, &|k| !free.contains(&k));
         let reference = prior.unwrap_or_else(|| {
             // Midpoint of the origins, in both frames: A_u^T (o_l - o_u) / 2 and
             // A_l^T (o_u - o_l) / 2, averaged: g / 2 in the stacked sign convention.
@@ -212,7 +182,7 @@ pub fn solve_joint(
             // x is orthogonal to the free directions, so this sets its component along w to
             // the reference's.
             x += w[k] * w[k].dot(&reference);
-            axes_parent.push(axis_of(k));
+            axes_parent.push(eig.axis_parent(k));
             shift_bound_m.push(rms / sigma[k].max(0.0).sqrt());
         }
         undetermined = Some(Undetermined {
@@ -231,7 +201,7 @@ pub fn solve_joint(
         r_parent: Vector3::new(x[0], x[1], x[2]),
         r_child: Vector3::new(x[3], x[4], x[5]),
         residual_rms_m: rms,
-        singular_values: sigma,
+        singular_values: *sigma,
         condition: (smin > 0.0).then(|| smax / smin),
         frames_used: acc.n,
         undetermined,
@@ -242,6 +212,52 @@ pub fn solve_joint(
 
 fn stack(a: &Vector3<f64>, b: &Vector3<f64>) -> Vector6 {
     Vector6::new(a[0], a[1], a[2], b[0], b[1], b[2])
+}
+
+/// The eigenpairs of a joint's normal matrix divided by its frames: eigenvalues `sigma`
+/// descending, unit eigenvectors `w` (6-vectors `[parent; child]`).
+struct Eigenpairs {
+    sigma: [f64; 6],
+    w: [Vector6; 6],
+}
+
+impl Eigenpairs {
+    fn of(acc: &JointAccumulator) -> Eigenpairs {
+        let (sigma, w) = normal_eigenpairs(&(acc.s / acc.n as f64));
+        Eigenpairs { sigma, w }
+    }
+
+    /// The least-squares solution over the directions `k` with `keep(k)`:
+    /// `x = sum_k w_k (w_k · g) / sigma_k`, refined twice (`x += N⁺ (g − N x)`, the residual
+    /// compensated) so that rounding in the decomposition does not reach the answer.
+    fn solve(&self, acc: &JointAccumulator, keep: &dyn Fn(usize) -> bool) -> Vector6 {
+        let pinv = |r: &Vector6| {
+            let mut x = Vector6::zeros();
+            for k in (0..6).filter(|&k| keep(k)) {
+                x += self.w[k] * (self.w[k].dot(r) / self.sigma[k]);
+            }
+            x
+        };
+        let mut x = pinv(&(acc.normal_equations().1 / acc.n as f64));
+        for _ in 0..2 {
+            x += pinv(&normal_residual(acc, &x));
+        }
+        x
+    }
+
+    /// Direction `k` as seen from the parent: the parent's part of `w_k`, normalised, its
+    /// largest component positive (the sign of an eigenvector is arbitrary; this one does not
+    /// depend on the decomposition's).
+    fn axis_parent(&self, k: usize) -> Vector3<f64> {
+        let w = &self.w[k];
+        let vu = Vector3::new(w[0], w[1], w[2]);
+        let a = vu.try_normalize(1e-300).unwrap_or(vu);
+        if a[a.iamax()] < 0.0 {
+            -a
+        } else {
+            a
+        }
+    }
 }
 
 /// The eigenpairs of the normal matrix `[[I, −S̄], [−S̄ᵀ, I]]`, eigenvalues descending (clamped

@@ -99,80 +99,98 @@ pub fn resolve_segment(
         FrameMethod::Triad(_) => FrameChoice::Triad,
         FrameMethod::Cluster => FrameChoice::Cluster,
     });
-    let mut warnings = Vec::new();
-    let def = match choice {
-        FrameChoice::Triad => {
-            let points = match &s.frame {
-                FrameMethod::Triad(points) => points.clone(),
-                FrameMethod::Cluster if s.markers.len() >= 3 => [
-                    Point::Marker(s.markers[0].clone()),
-                    Point::Marker(s.markers[1].clone()),
-                    Point::Marker(s.markers[2].clone()),
-                ],
-                FrameMethod::Cluster => {
-                    return Err(invalid_model(
-                        trial,
-                        model,
-                        format!("segment {} has fewer than 3 markers", s.name),
-                    ))
-                }
-            };
-            // The markers were checked above, so only an unresolvable `joint(NAME)` fails here.
-            let def = TentativeFrameDef::triad(trial, model, &points).map_err(|_| {
-                invalid_model(
-                    trial,
-                    model,
-                    format!("segment {}: the triad's points cannot be resolved", s.name),
-                )
-            })?;
-            if let Some(p) = def.triad_points() {
-                warnings.extend(triad_check(trial, &s.name, p, opts.fragile_triad_m));
-            }
-            def
-        }
-        FrameChoice::Cluster => {
-            let indices: Vec<usize> = s
-                .markers
-                .iter()
-                .filter_map(|m| trial.markers.index_of(m))
-                .collect();
-            if indices.len() < 3 {
-                return Err(invalid_model(
-                    trial,
-                    model,
-                    format!(
-                        "segment {} has {} markers; the cluster method needs 3 or more",
-                        s.name,
-                        indices.len()
-                    ),
-                ));
-            }
-            let subset = cluster_subset(trial, &indices);
-            let unused: Vec<String> = indices
-                .iter()
-                .filter(|i| !subset.contains(i))
-                .map(|&i| trial.markers.labels()[i].clone())
-                .collect();
-            if !unused.is_empty() && subset.len() >= 3 {
-                warnings.push(Warning::ClusterMarkersUnused {
-                    segment: s.name.clone(),
-                    markers: unused,
-                });
-            }
-            match ClusterReference::from_trial(trial, &subset) {
-                Some(r) => TentativeFrameDef::cluster(r),
-                None => {
-                    return Err(FitError::SegmentNeverEstimated {
-                        source_name: trial.source_name(),
-                        segment: s.name.clone(),
-                        frames: trial.n_frames(),
-                        reason: "no frame with 3 or more non-collinear cluster markers".into(),
-                    })
-                }
-            }
+    match choice {
+        FrameChoice::Triad => resolve_triad(trial, model, segment, opts),
+        FrameChoice::Cluster => resolve_cluster(trial, model, segment),
+    }
+}
+
+/// The triad of segment `segment` (its model triad, or a cluster segment's first three
+/// markers), checked for fragility.
+fn resolve_triad(
+    trial: &Trial,
+    model: &Model,
+    segment: usize,
+    opts: &FitOptions,
+) -> Result<(TentativeFrameDef, Vec<Warning>), FitError> {
+    let s = &model.segments[segment];
+    let points = match &s.frame {
+        FrameMethod::Triad(points) => points.clone(),
+        FrameMethod::Cluster if s.markers.len() >= 3 => [
+            Point::Marker(s.markers[0].clone()),
+            Point::Marker(s.markers[1].clone()),
+            Point::Marker(s.markers[2].clone()),
+        ],
+        FrameMethod::Cluster => {
+            return Err(invalid_model(
+                trial,
+                model,
+                format!("segment {} has fewer than 3 markers", s.name),
+            ))
         }
     };
+    // The markers were checked, so only an unresolvable `joint(NAME)` fails here.
+    let def = TentativeFrameDef::triad(trial, model, &points).map_err(|_| {
+        invalid_model(
+            trial,
+            model,
+            format!("segment {}: the triad's points cannot be resolved", s.name),
+        )
+    })?;
+    let warnings = def
+        .triad_points()
+        .and_then(|p| triad_check(trial, &s.name, p, opts.fragile_triad_m))
+        .into_iter()
+        .collect();
     Ok((def, warnings))
+}
+
+/// The cluster of segment `segment`: the markers present in the frame that has the most of
+/// them, and their reference shape from the frames where all of those are present.
+fn resolve_cluster(
+    trial: &Trial,
+    model: &Model,
+    segment: usize,
+) -> Result<(TentativeFrameDef, Vec<Warning>), FitError> {
+    let s = &model.segments[segment];
+    let indices: Vec<usize> = s
+        .markers
+        .iter()
+        .filter_map(|m| trial.markers.index_of(m))
+        .collect();
+    if indices.len() < 3 {
+        return Err(invalid_model(
+            trial,
+            model,
+            format!(
+                "segment {} has {} markers; the cluster method needs 3 or more",
+                s.name,
+                indices.len()
+            ),
+        ));
+    }
+    let subset = cluster_subset(trial, &indices);
+    let unused: Vec<String> = indices
+        .iter()
+        .filter(|i| !subset.contains(i))
+        .map(|&i| trial.markers.labels()[i].clone())
+        .collect();
+    let mut warnings = Vec::new();
+    if !unused.is_empty() && subset.len() >= 3 {
+        warnings.push(Warning::ClusterMarkersUnused {
+            segment: s.name.clone(),
+            markers: unused,
+        });
+    }
+    match ClusterReference::from_trial(trial, &subset) {
+        Some(r) => Ok((TentativeFrameDef::cluster(r), warnings)),
+        None => Err(FitError::SegmentNeverEstimated {
+            source_name: trial.source_name(),
+            segment: s.name.clone(),
+            frames: trial.n_frames(),
+            reason: "no frame with 3 or more non-collinear cluster markers".into(),
+        }),
+    }
 }
 
 fn invalid_model(trial: &Trial, model: &Model, msg: String) -> FitError {
