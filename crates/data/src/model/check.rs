@@ -13,7 +13,7 @@ use toml::Spanned;
 
 use super::file::{
     line_col, parse_point, parse_point_or_joint, valid_marker_name, AnatomicalFile, AxisFile,
-    JointFile, ModelFile, SegmentFile,
+    JointFile, ModelFile, RegressionFile, SegmentFile,
 };
 use super::{
     AnatomicalFrameDef, Axis, AxisDef, FrameMethod, HipRegression, Joint, JointKind, Model,
@@ -600,6 +600,8 @@ struct JointExtras {
 
 type SpannedMsg = (Option<std::ops::Range<usize>>, String);
 
+/// A joint table's kind, side and hip-centre regression (over markers of its parent segment,
+/// `parent`: a file index).
 fn joint_extras(
     j: &JointFile,
     parent: usize,
@@ -649,73 +651,83 @@ fn joint_extras(
         },
     };
     let regression = match &j.regression {
-        None => {
-            if use_for_frames {
-                return Err((
-                    j.centre.as_ref().map(|c| c.span()),
-                    "centre = \"regression\" needs a regression table".into(),
-                ));
-            }
-            None
+        None if use_for_frames => {
+            return Err((
+                j.centre.as_ref().map(|c| c.span()),
+                "centre = \"regression\" needs a regression table".into(),
+            ))
         }
+        None => None,
         Some(r) => {
-            let span = Some(r.span());
-            let rf = r.get_ref();
             if kind.is_some_and(|k| k != JointKind::Hip) {
                 return Err((
-                    span,
+                    Some(r.span()),
                     "a hip-centre regression on a joint that is not a hip".into(),
                 ));
             }
-            let method = match rf.method.trim() {
-                "bell" => RegressionMethod::Bell,
-                "harrington" => RegressionMethod::Harrington,
-                other => {
-                    return Err((
-                        span,
-                        format!("regression method {other:?} is not \"bell\" or \"harrington\""),
-                    ))
-                }
-            };
-            let pelvis = file.segments[parent].name.get_ref();
-            let point = |what: &str, text: &str| -> Result<Point, SpannedMsg> {
-                let pt = parse_point(text)
-                    .map_err(|m| (span.clone(), format!("regression {what}: {m}")))?;
-                for m in pt.markers() {
-                    if point_home.get(m) != Some(&parent) {
-                        return Err((
-                            span.clone(),
-                            format!("regression {what}: {m:?} is not a marker or landmark of the joint's parent segment {pelvis}"),
-                        ));
-                    }
-                }
-                Ok(pt)
-            };
-            let r_asis = point("r_asis", &rf.r_asis)?;
-            let l_asis = point("l_asis", &rf.l_asis)?;
-            let psis = rf.psis.as_deref().map(|p| point("psis", p)).transpose()?;
-            if psis.is_none() {
-                return Err((span, "a regression needs psis (the PSIS midpoint or a sacrum marker: it fixes the pelvis frame's anterior direction, and Harrington's pelvic depth)".into()));
-            }
-            if same_point(&r_asis, &l_asis) {
-                return Err((
-                    span,
-                    "regression: r_asis and l_asis are the same point".into(),
-                ));
-            }
-            Some(HipRegression {
-                method,
-                r_asis,
-                l_asis,
-                psis,
-                use_for_frames,
-            })
+            Some(hip_regression(r, use_for_frames, parent, point_home, file)?)
         }
     };
     Ok(JointExtras {
         kind,
         side,
         regression,
+    })
+}
+
+/// A joint's `regression` table: its method and its points, markers or landmarks of the
+/// joint's parent segment (the pelvis; `parent`: a file index).
+fn hip_regression(
+    r: &Spanned<RegressionFile>,
+    use_for_frames: bool,
+    parent: usize,
+    point_home: &HashMap<&str, usize>,
+    file: &ModelFile,
+) -> Result<HipRegression, SpannedMsg> {
+    let span = Some(r.span());
+    let rf = r.get_ref();
+    let method = match rf.method.trim() {
+        "bell" => RegressionMethod::Bell,
+        "harrington" => RegressionMethod::Harrington,
+        other => {
+            return Err((
+                span,
+                format!("regression method {other:?} is not \"bell\" or \"harrington\""),
+            ))
+        }
+    };
+    let pelvis = file.segments[parent].name.get_ref();
+    let point = |what: &str, text: &str| -> Result<Point, SpannedMsg> {
+        let pt =
+            parse_point(text).map_err(|m| (span.clone(), format!("regression {what}: {m}")))?;
+        for m in pt.markers() {
+            if point_home.get(m) != Some(&parent) {
+                return Err((
+                            span.clone(),
+                            format!("regression {what}: {m:?} is not a marker or landmark of the joint's parent segment {pelvis}"),
+                        ));
+            }
+        }
+        Ok(pt)
+    };
+    let r_asis = point("r_asis", &rf.r_asis)?;
+    let l_asis = point("l_asis", &rf.l_asis)?;
+    let psis = rf.psis.as_deref().map(|p| point("psis", p)).transpose()?;
+    if psis.is_none() {
+        return Err((span, "a regression needs psis (the PSIS midpoint or a sacrum marker: it fixes the pelvis frame's anterior direction, and Harrington's pelvic depth)".into()));
+    }
+    if same_point(&r_asis, &l_asis) {
+        return Err((
+            span,
+            "regression: r_asis and l_asis are the same point".into(),
+        ));
+    }
+    Ok(HipRegression {
+        method,
+        r_asis,
+        l_asis,
+        psis,
+        use_for_frames,
     })
 }
 
