@@ -4,6 +4,9 @@
 // Reference values are pasted with all the digits SciPy printed.
 #![allow(clippy::excessive_precision)]
 
+mod common;
+
+use common::lcg::Lcg;
 use linkfit::condition::{
     acceleration, condition, fill_gaps, filled_samples, gap_report, gaps, lowpass_markers,
     velocity, Butterworth, ConditionError, ConditionOptions, Cutoff, Ends, FillOutcome, FrameRange,
@@ -498,18 +501,6 @@ fn a_gap_with_too_little_data_around_it_stays_missing() {
     let fills = fill_gaps(&mut m, 10);
     assert_eq!(fills[1].outcome, FillOutcome::TooLittleContext);
     assert_eq!(xs(&m, 0), xs(&one_marker(samples), 0));
-}
-
-/// A deterministic pseudo-random generator (64-bit LCG), for reproducible trials.
-struct Lcg(u64);
-impl Lcg {
-    fn next(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
 }
 
 #[test]

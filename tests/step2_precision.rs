@@ -12,6 +12,9 @@
 
 #![allow(clippy::needless_range_loop)]
 
+mod common;
+
+use common::lcg::Lcg;
 use linkfit::estimate::accumulator::JointAccumulator;
 use linkfit::estimate::joints::solve_joint;
 use linkfit::estimate::Pose;
@@ -158,21 +161,6 @@ fn axis_angle(axis: Vector3<f64>, angle: f64) -> Matrix3<f64> {
 
 fn rot_xyz(a: f64, b: f64, c: f64) -> Matrix3<f64> {
     axis_angle(Vector3::x(), a) * axis_angle(Vector3::y(), b) * axis_angle(Vector3::z(), c)
-}
-
-/// Deterministic uniform numbers in [-1, 1).
-struct Lcg(u64);
-impl Lcg {
-    fn next(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-    }
-    fn vec(&mut self) -> Vector3<f64> {
-        Vector3::new(self.next(), self.next(), self.next())
-    }
 }
 
 struct Case {
@@ -370,10 +358,10 @@ fn hinge_joints_take_the_free_direction_from_the_prior() {
     let noise = 1e-4;
     let prior_offset = Vector3::new(0.01, -0.02, 0.005);
     for joint in 0..20_000 {
-        let base = rot_xyz(r.next() * 3.0, r.next() * 1.5, r.next() * 3.0);
+        let base = rot_xyz(r.signed() * 3.0, r.signed() * 1.5, r.signed() * 3.0);
         let axis = r.vec().normalize();
-        let off = [1e-5, 1e-4, 1e-3][joint % 3] * r.next().abs();
-        let rom = 0.05 + 1.15 * r.next().abs();
+        let off = [1e-5, 1e-4, 1e-3][joint % 3] * r.signed().abs();
+        let rom = 0.05 + 1.15 * r.signed().abs();
         let (r_un, r_ln) = (r.vec() * 0.2, r.vec() * 0.2);
         let mut acc = JointAccumulator::default();
         let n = 50 + joint % 50;

@@ -1,9 +1,11 @@
-//! Shared helpers of the Step-3 tests: the anatomical frames of DESIGN.md's table computed
-//! directly from true landmark positions and joint centres.
+//! Shared helpers of the tests: the anatomical frames of DESIGN.md's table computed directly
+//! from true landmark positions and joint centres (Step 3), a headless-Chromium driver
+//! ([`chromium`]), a deterministic random generator ([`lcg`]).
 
 #![allow(dead_code)]
 
 pub mod chromium;
+pub mod lcg;
 
 use nalgebra::{Matrix3, Vector3};
 
