@@ -11,7 +11,7 @@
 //! samples explicit, analog channels, force platforms, events). [`condition`] fills short gaps
 //! and low-pass filters it. A [`Model`] (a tree of segments, the markers on each, how each
 //! segment's tentative frame is made, the spherical joints; [`model::load`] reads a TOML file or
-//! a built-in) is matched to the trial's labels ([`model::labels::apply`]). [`estimate::fit`]
+//! a built-in) is matched to the trial's labels ([`model::labels::apply`]). [`estimate::fit`](estimate::fit())
 //! then builds every segment's tentative frame per frame (Step 1), solves the constant joint
 //! vectors by least squares (Step 2, the paper's Eq. 3), connects the chain (Eq. 4–6), and
 //! validates it with virtual markers (Eq. 8); [`estimate::anatomical_kinematics`] expresses it

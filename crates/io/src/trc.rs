@@ -51,7 +51,7 @@
 //!
 //! # Writing
 //!
-//! [`write`] produces what OpenSim 4 (and Mokka/BTK) read: tab separated, `PathFileType 4`, the
+//! [`write`](fn@write) produces what OpenSim 4 (and Mokka/BTK) read: tab separated, `PathFileType 4`, the
 //! 8-field header with DataRate = CameraRate = OrigDataRate = the trial's rate,
 //! OrigDataStartFrame = the first frame, units = [`Trial::units`] (metres converted back), the
 //! label line with each label followed by two empty cells, the `X1 Y1 Z1 ...` sub-header and a

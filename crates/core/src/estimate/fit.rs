@@ -1,5 +1,5 @@
 //! The fit: Step 1 (tentative frames, [`super::tentative`]), Step 2 (joint vectors,
-//! [`super::joint_geometry`]), the connected chain ([`super::chain`]) and v-marker validation
+//! [`super::joint_geometry`](mod@super::joint_geometry)), the connected chain ([`super::chain`]) and v-marker validation
 //! ([`super::vmarkers`]), from a [`Trial`] whose labels are already the model's marker names
 //! (see [`linkfit_data::model::labels::apply`]); [`Fit`] is what it finds.
 //!

@@ -11,7 +11,7 @@
 //! - [`accumulator`]: the sums of Step 2's least squares for one joint, in one pass;
 //! - [`joints`]: Step 2 for one joint, the constant joint vectors `r_un`, `r_ln` of Eq. 3 from
 //!   its sums (one 3x3 SVD), with diagnostics and the handling of undetermined directions;
-//! - [`joint_geometry`]: Step 2 over a model, with its warnings;
+//! - [`joint_geometry`](mod@joint_geometry): Step 2 over a model, with its warnings;
 //! - [`chain`]: the connected chain of Eq. 4–6 (link poses, segment lengths, joint centres);
 //! - [`anatomy`]: Step 3, anatomical frames and the [`Kinematics`] over them;
 //! - [`angles`]: joint angles of anatomical frames, clinical names and signs;

@@ -4,7 +4,7 @@
 use super::triad_check::FRAGILE_TRIAD_M;
 use linkfit_data::model::FrameChoice;
 
-/// Options of [`fit`].
+/// Options of [`fit`](super::fit()).
 #[derive(Debug, Clone, PartialEq)]
 pub struct FitOptions {
     /// Override the model's frame method for every segment.

@@ -1,7 +1,7 @@
 //! The multi-rigid-link model: segments in a tree, the markers on each, how each segment's
 //! tentative frame is made, and the spherical joints between them.
 //!
-//! Models come from TOML files ([`file`] documents the format; [`load`] takes a built-in's name
+//! Models come from TOML files ([`file`](mod@file) documents the format; [`load`] takes a built-in's name
 //! or a path) or built-ins (see [`builtin`]); [`check`] holds the checks. Marker names in a model are the
 //! model's own (the paper's: `r-ASIS`, `GT`, `LE`...); a trial's labels are renamed to them with a
 //! label map before fitting, so the estimation core only ever sees model names.

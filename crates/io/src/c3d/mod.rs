@@ -11,7 +11,7 @@
 //!   is missing, analog channels in physical units, force platforms, events;
 //!   [`read_with_parameters`] also returns the parameter section ([`Parameters`]), which is the
 //!   format's own detail and so stays here, beside the trial, never inside it.
-//! - [`write`] writes a trial as an Intel, float-storage C3D; [`write_with_parameters`] keeps
+//! - [`write`](fn@write) writes a trial as an Intel, float-storage C3D; [`write_with_parameters`] keeps
 //!   the parameters the trial was read with and rewrites those that describe the data.
 //!
 //! The reference for every choice left open by the format is ezc3d (what it reads in the
