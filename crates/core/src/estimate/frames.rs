@@ -1,14 +1,16 @@
-//! Step 1 of the paper: the tentative frame of every segment in every frame.
+//! Step 1 of the paper in one frame: the tentative frame of a segment from its markers.
 //!
 //! Two ways to make a tentative frame from a segment's markers (positions in metres, global
 //! frame):
 //! - the paper's **triad** ([`triad_frame`]): origin at the centroid of three points, `x'`
 //!   towards the triangle's incenter, `z'` normal to its plane, `y' = z' × x'`;
-//! - the least-squares **cluster** fit ([`ClusterReference`], Söderkvist & Wedin 1993 / Kabsch,
-//!   by SVD) of all the segment's markers to a reference shape taken from the trial itself.
+//! - the least-squares **cluster** fit ([`ClusterReference`], [`cluster_pose`]; Söderkvist &
+//!   Wedin 1993 / Kabsch, by SVD) of all the segment's markers present to a reference shape
+//!   taken from the trial itself.
 //!
-//! A frame that cannot be made is missing, with a [`MissingReason`]. Frames of a segment are
-//! kept as one array over the trial ([`SegmentFrames`]): no allocation per frame.
+//! A frame that cannot be made is missing, with a [`MissingReason`]. A segment's frames over a
+//! trial are one array, [`SegmentFrames`] (a pose or a reason per frame), made by
+//! [`super::tentative`].
 
 use nalgebra::{Matrix3, Vector3};
 
