@@ -209,6 +209,20 @@ pub struct TriangleShape {
     pub min_altitude_m: f64,
 }
 
+/// The mean side lengths `[a, b, c]` (m; `a` opposite the first point) of the triangles
+/// `triangles`; `None` when there is none.
+pub fn mean_sides(triangles: impl IntoIterator<Item = [Vector3<f64>; 3]>) -> Option<[f64; 3]> {
+    let (mut sa, mut sb, mut sc, mut k) = (0.0, 0.0, 0.0, 0usize);
+    for [p1, p2, p3] in triangles {
+        sa += (p2 - p3).norm();
+        sb += (p1 - p3).norm();
+        sc += (p1 - p2).norm();
+        k += 1;
+    }
+    let k = k as f64;
+    (k > 0.0).then(|| [sa / k, sb / k, sc / k])
+}
+
 /// The shape of the triangle with side lengths `a, b, c` (m; `a` opposite the first point).
 /// `None` if the lengths violate the triangle inequality beyond rounding.
 pub fn triangle_shape(a: f64, b: f64, c: f64) -> Option<TriangleShape> {

@@ -32,7 +32,7 @@ use rayon::prelude::*;
 use super::error::SkinError;
 use super::frame::{constant_rotation, FrameDef, LocalFrame, LocalFrameKind};
 use super::sensitivity::{linearised_sensitivity, Angles, Axis, Measure, FD_STEP_M};
-use crate::estimate::frames::triangle_shape;
+use crate::estimate::frames::{mean_sides, triangle_shape};
 use linkfit_data::model::{Model, Point};
 use linkfit_data::trial::Trial;
 
@@ -308,21 +308,15 @@ fn fragile(trial: &Trial, def: &FrameDef, threshold_m: f64) -> Option<String> {
         return None;
     }
     let n = trial.markers.n_markers().max(1);
-    let (mut sa, mut sb, mut sc, mut k) = (0.0, 0.0, 0.0, 0usize);
-    for f in trial.markers.raw_metres().chunks_exact(n) {
-        let Some([p1, p2, p3]) = def.triad_points(f) else {
-            continue;
-        };
-        sa += (p2 - p3).norm();
-        sb += (p1 - p3).norm();
-        sc += (p1 - p2).norm();
-        k += 1;
-    }
-    if k == 0 {
+    let triangles = trial
+        .markers
+        .raw_metres()
+        .chunks_exact(n)
+        .filter_map(|f| def.triad_points(f));
+    let Some([a, b, c]) = mean_sides(triangles) else {
         return Some("its markers are never present together".into());
-    }
-    let k = k as f64;
-    match triangle_shape(sa / k, sb / k, sc / k) {
+    };
+    match triangle_shape(a, b, c) {
         None => Some("its mean triangle is degenerate".into()),
         Some(s) if s.incenter_centroid_m < threshold_m => Some(format!(
             "fragile: incenter {:.1} mm from the centroid (near equilateral)",
