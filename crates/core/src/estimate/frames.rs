@@ -209,18 +209,30 @@ pub struct TriangleShape {
     pub min_altitude_m: f64,
 }
 
-/// The mean side lengths `[a, b, c]` (m; `a` opposite the first point) of the triangles
-/// `triangles`; `None` when there is none.
-pub fn mean_sides(triangles: impl IntoIterator<Item = [Vector3<f64>; 3]>) -> Option<[f64; 3]> {
-    let (mut sa, mut sb, mut sc, mut k) = (0.0, 0.0, 0.0, 0usize);
-    for [p1, p2, p3] in triangles {
-        sa += (p2 - p3).norm();
-        sb += (p1 - p3).norm();
-        sc += (p1 - p2).norm();
-        k += 1;
+/// The mean side lengths of triangles (m): added one by one, as a triad's mean triangle over
+/// a trial.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct MeanSides {
+    sums: [f64; 3],
+    count: usize,
+}
+
+impl MeanSides {
+    /// Adds the triangle `p1, p2, p3` (m).
+    #[inline]
+    pub fn add(&mut self, p1: &Vector3<f64>, p2: &Vector3<f64>, p3: &Vector3<f64>) {
+        self.sums[0] += (p2 - p3).norm();
+        self.sums[1] += (p1 - p3).norm();
+        self.sums[2] += (p1 - p2).norm();
+        self.count += 1;
     }
-    let k = k as f64;
-    (k > 0.0).then(|| [sa / k, sb / k, sc / k])
+
+    /// The mean side lengths `[a, b, c]` (m; `a` opposite the first point); `None` when no
+    /// triangle was added.
+    pub fn mean(&self) -> Option<[f64; 3]> {
+        let k = self.count as f64;
+        (self.count > 0).then(|| self.sums.map(|s| s / k))
+    }
 }
 
 /// The shape of the triangle with side lengths `a, b, c` (m; `a` opposite the first point).

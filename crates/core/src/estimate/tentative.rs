@@ -99,12 +99,7 @@ impl TentativeFrameDef {
         scratch: &mut ClusterScratch,
     ) -> Result<Pose, MissingReason> {
         match &self.kind {
-            Kind::Triad(points) => {
-                let p1 = points[0].eval(frame)?;
-                let p2 = points[1].eval(frame)?;
-                let p3 = points[2].eval(frame)?;
-                triad_frame(&p1, &p2, &p3)
-            }
+            Kind::Triad(points) => triad_pose(points, frame),
             Kind::Cluster(reference) => cluster_pose(reference, frame, scratch),
         }
     }
@@ -116,14 +111,27 @@ impl TentativeFrameDef {
         if n == 0 {
             return SegmentFrames::default();
         }
-        let mut scratch = ClusterScratch::default();
-        trial
-            .markers
-            .raw_metres()
-            .chunks_exact(n)
-            .map(|frame| self.pose(frame, &mut scratch))
-            .collect()
+        let frames = trial.markers.raw_metres().chunks_exact(n);
+        // One loop per method, so that the method is not decided again in every frame.
+        match &self.kind {
+            Kind::Triad(points) => frames.map(|f| triad_pose(points, f)).collect(),
+            Kind::Cluster(reference) => {
+                let mut scratch = ClusterScratch::default();
+                frames
+                    .map(|f| cluster_pose(reference, f, &mut scratch))
+                    .collect()
+            }
+        }
     }
+}
+
+/// The paper's triad frame of `points` in one frame's markers.
+#[inline]
+fn triad_pose(points: &[PointIdx; 3], frame: &[[f64; 3]]) -> Result<Pose, MissingReason> {
+    let p1 = points[0].eval(frame)?;
+    let p2 = points[1].eval(frame)?;
+    let p3 = points[2].eval(frame)?;
+    triad_frame(&p1, &p2, &p3)
 }
 
 /// Step 1 for every segment of the model.

@@ -6,7 +6,7 @@
 
 use nalgebra::Vector3;
 
-use super::frames::{mean_sides, triangle_shape};
+use super::frames::{triangle_shape, MeanSides};
 use super::points::PointIdx;
 use super::warning::Warning;
 use linkfit_data::model::{FrameMethod, Model, Point};
@@ -180,15 +180,15 @@ pub(crate) fn triad_check(
     let n = trial.markers.n_markers();
     let raw = trial.markers.raw_metres();
     let step = trial.n_frames().div_ceil(2000).max(1);
-    let triangles = (0..trial.n_frames()).step_by(step).filter_map(|t| {
+    let mut sides = MeanSides::default();
+    for t in (0..trial.n_frames()).step_by(step) {
         let f = &raw[t * n..(t + 1) * n];
-        Some([
-            points[0].eval(f).ok()?,
-            points[1].eval(f).ok()?,
-            points[2].eval(f).ok()?,
-        ])
-    });
-    let [a, b, c] = mean_sides(triangles)?;
+        if let (Ok(p1), Ok(p2), Ok(p3)) = (points[0].eval(f), points[1].eval(f), points[2].eval(f))
+        {
+            sides.add(&p1, &p2, &p3);
+        }
+    }
+    let [a, b, c] = sides.mean()?;
     let shape = triangle_shape(a, b, c);
     let (ic, alt) = shape.map_or((0.0, 0.0), |s| (s.incenter_centroid_m, s.min_altitude_m));
     (ic < threshold_m || alt < threshold_m).then(|| Warning::FragileTriad {

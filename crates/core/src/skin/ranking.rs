@@ -32,7 +32,7 @@ use rayon::prelude::*;
 use super::error::SkinError;
 use super::frame::{constant_rotation, FrameDef, LocalFrame, LocalFrameKind};
 use super::sensitivity::{linearised_sensitivity, Angles, Axis, Measure, FD_STEP_M};
-use crate::estimate::frames::{mean_sides, triangle_shape};
+use crate::estimate::frames::{triangle_shape, MeanSides};
 use linkfit_data::model::{Model, Point};
 use linkfit_data::trial::Trial;
 
@@ -308,12 +308,13 @@ fn fragile(trial: &Trial, def: &FrameDef, threshold_m: f64) -> Option<String> {
         return None;
     }
     let n = trial.markers.n_markers().max(1);
-    let triangles = trial
-        .markers
-        .raw_metres()
-        .chunks_exact(n)
-        .filter_map(|f| def.triad_points(f));
-    let Some([a, b, c]) = mean_sides(triangles) else {
+    let mut sides = MeanSides::default();
+    for f in trial.markers.raw_metres().chunks_exact(n) {
+        if let Some([p1, p2, p3]) = def.triad_points(f) {
+            sides.add(&p1, &p2, &p3);
+        }
+    }
+    let Some([a, b, c]) = sides.mean() else {
         return Some("its markers are never present together".into());
     };
     match triangle_shape(a, b, c) {
