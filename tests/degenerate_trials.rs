@@ -517,7 +517,8 @@ fn non_finite_tokens(text: &str) -> Option<String> {
 }
 
 /// `null` in summary.json where a number belongs: serde_json writes NaN and infinities as
-/// `null`. Keys documented as nullable are allowed.
+/// `null`. Keys documented as nullable are allowed, and so is anything in the recorded request
+/// (`input`: options not given are `null`).
 fn json_nulls(v: &serde_json::Value, path: &str, out: &mut Vec<String>) {
     const NULLABLE: &[&str] = &[
         "condition",
@@ -545,7 +546,7 @@ fn json_nulls(v: &serde_json::Value, path: &str, out: &mut Vec<String>) {
     match v {
         serde_json::Value::Null => {
             let key = path.rsplit('.').next().unwrap_or("");
-            if !NULLABLE.contains(&key) {
+            if !NULLABLE.contains(&key) && !path.starts_with(".input.") {
                 out.push(path.to_string());
             }
         }
