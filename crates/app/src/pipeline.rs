@@ -19,7 +19,7 @@ use linkfit_data::trial::Trial;
 use linkfit_io::{c3d::Parameters, Recording};
 
 pub use linkfit_core::Fitted;
-pub use linkfit_data::{AngleSequence, FitRequest};
+pub use linkfit_data::{AngleSequence, DynamicsRequest, FitRequest, MomentFrame, PlateAssignment};
 
 /// A fitted trial ([`Fitted`], which it dereferences to) with what is particular to its file's
 /// format: the C3D parameter section, which `fit.c3d` preserves.
@@ -37,6 +37,10 @@ impl std::ops::Deref for FittedTrial {
         &self.fitted
     }
 }
+
+/// The note of a fit with inverse dynamics whose markers were not low-passed (the command line
+/// adds which flag low-passes them).
+pub const NOTE_DYNAMICS_UNFILTERED: &str = "dynamics: the markers were not low-passed: accelerations (twice-differentiated positions) amplify their noise; low-pass them (6 Hz is usual for walking)";
 
 /// Why one trial could not be fitted. Each variant's message names the file, and where it
 /// applies the segment, joint, marker or frame.
@@ -65,6 +69,80 @@ pub enum PipelineError {
     /// Step 3.
     #[error(transparent)]
     Anatomy(#[from] AnatomyError),
+    /// Inverse dynamics.
+    #[error(transparent)]
+    Dynamics(#[from] linkfit_core::dynamics::DynamicsError),
+    /// The point rate is not a positive finite number, so the frames have no times.
+    #[error(
+        "{source_name}: the point rate {rate_hz} Hz is not a positive number, so its frames have \
+         no times (the file must state its rate)"
+    )]
+    BadRate {
+        /// The trial.
+        source_name: String,
+        /// The rate (Hz).
+        rate_hz: f64,
+    },
+    /// A marker coordinate beyond [`MAX_COORDINATE_M`].
+    #[error(
+        "{source_name}: marker {marker} in frame {frame} is {value_m:e} m from the lab's origin; \
+         linkfit computes with coordinates within ±{MAX_COORDINATE_M:e} m (check the file's \
+         units, or its POINT:SCALE)"
+    )]
+    OutOfRange {
+        /// The trial.
+        source_name: String,
+        /// The marker's label.
+        marker: String,
+        /// The frame, as the file numbers it.
+        frame: u64,
+        /// The coordinate (m).
+        value_m: f64,
+    },
+}
+
+/// Largest marker coordinate (m, in absolute value) that a fit accepts: 2⁴⁰ m ≈ 1.1e12 m, where
+/// the spacing of double-precision numbers reaches 0.24 mm, coarser than a marker is measured.
+/// Beyond it a fit would compute with positions that no longer resolve a marker cluster, and
+/// from about 1e75 m its products overflow (a triangle's normal grows with the fourth power of
+/// its size).
+pub const MAX_COORDINATE_M: f64 = 1_099_511_627_776.0;
+
+/// [`PipelineError::BadRate`] for a rate that is not a positive finite number, and
+/// [`PipelineError::OutOfRange`] for the first sample of `trial` beyond [`MAX_COORDINATE_M`].
+fn check_range(trial: &Trial) -> Result<(), PipelineError> {
+    if !(trial.point_rate_hz.is_finite() && trial.point_rate_hz > 0.0) {
+        return Err(PipelineError::BadRate {
+            source_name: trial.source.clone(),
+            rate_hz: trial.point_rate_hz,
+        });
+    }
+    let n = trial.markers.n_markers().max(1);
+    let far = trial
+        .markers
+        .raw_metres()
+        .iter()
+        .position(|p| p.iter().any(|v| v.abs() > MAX_COORDINATE_M));
+    match far {
+        None => Ok(()),
+        Some(i) => {
+            let p = trial.markers.raw_metres()[i];
+            let value_m = p
+                .into_iter()
+                .fold(0.0, |a: f64, v| if v.abs() > a.abs() { v } else { a });
+            Err(PipelineError::OutOfRange {
+                source_name: trial.source.clone(),
+                marker: trial
+                    .markers
+                    .labels()
+                    .get(i % n)
+                    .cloned()
+                    .unwrap_or_default(),
+                frame: u64::from(trial.first_frame) + (i / n) as u64,
+                value_m,
+            })
+        }
+    }
 }
 
 /// Reads the trial `path` and names it as its source, with messages that say what to do: a
@@ -114,7 +192,15 @@ pub fn run(req: &FitRequest) -> Result<FittedTrial, PipelineError> {
         .as_deref()
         .map(|s| read_named(Path::new(s)))
         .transpose()?;
-    let fitted = run_trial(req, model, map.as_ref(), rec.trial, static_trial)?;
+    let mut fitted = run_trial_with(
+        req,
+        model,
+        map.as_ref(),
+        rec.trial,
+        static_trial,
+        rec.c3d.as_ref(),
+    )?;
+    fitted.read_warnings = rec.warnings;
     Ok(FittedTrial {
         fitted,
         c3d_parameters: rec.c3d,
@@ -122,15 +208,33 @@ pub fn run(req: &FitRequest) -> Result<FittedTrial, PipelineError> {
 }
 
 /// Fits an already-read trial (and static trial) with an already-loaded model: the part of
-/// [`run`] after I/O, for callers that hold the data in memory.
+/// [`run`] after I/O, for callers that hold the data in memory. The reader's warnings are the
+/// caller's to put in [`Fitted::read_warnings`].
 pub fn run_trial(
+    req: &FitRequest,
+    model: Model,
+    map: Option<&LabelMap>,
+    trial: Trial,
+    static_trial: Option<Trial>,
+) -> Result<Fitted, PipelineError> {
+    run_trial_with(req, model, map, trial, static_trial, None)
+}
+
+/// [`run_trial`], with the trial file's C3D parameter section (where inverse dynamics looks for
+/// the body mass when the request gives none).
+pub fn run_trial_with(
     req: &FitRequest,
     model: Model,
     map: Option<&LabelMap>,
     mut trial: Trial,
     static_trial: Option<Trial>,
+    c3d: Option<&Parameters>,
 ) -> Result<Fitted, PipelineError> {
     let mut notes = Vec::new();
+    check_range(&trial)?;
+    if let Some(st) = &static_trial {
+        check_range(st)?;
+    }
     linkfit_data::model::labels::apply(&mut trial, &model, map)?;
     // Gap detection always; exact (0, 0, 0) samples are occlusions in some exporters' files,
     // never data; filling and filtering when asked.
@@ -202,6 +306,34 @@ pub fn run_trial(
     } else {
         None
     };
+    let dynamics = match &req.dynamics {
+        Some(d) => {
+            // Inertial parameters live in the anatomical frames; a model without them uses
+            // its link frames.
+            let link_kin;
+            let kin = match &kinematics {
+                Some(k) => k,
+                None => {
+                    let opts = AnatomyOptions {
+                        tentative: true,
+                        ..AnatomyOptions::default()
+                    };
+                    link_kin =
+                        linkfit_core::estimate::anatomical_kinematics(&trial, &model, &fit, &opts)?;
+                    &link_kin
+                }
+            };
+            let dy = crate::dynamics::run_dynamics(req, d, &trial, &model, &fit, kin, c3d)?;
+            for w in &dy.warnings {
+                notes.push(format!("dynamics: {w}"));
+            }
+            if req.lowpass_hz.is_none() {
+                notes.push(NOTE_DYNAMICS_UNFILTERED.into());
+            }
+            Some(dy)
+        }
+        None => None,
+    };
     Ok(Fitted {
         request: req.clone(),
         trial,
@@ -210,17 +342,21 @@ pub fn run_trial(
         kinematics,
         conditioning,
         notes,
+        dynamics,
+        read_warnings: Vec::new(),
     })
 }
 
 /// Writes the output folder of `f` into `dir` (see [`linkfit_products::output`]) and records the request
 /// (with absolute paths) under `input` in its `summary.json`. Returns the files written.
 pub fn write_outputs(dir: &Path, f: &Fitted) -> Result<Vec<PathBuf>, linkfit_io::Error> {
+    let input = f.request.with_absolute_paths();
     let extras = linkfit_products::output::Extras {
         kinematics: f.kinematics.as_ref(),
         conditioning: Some((&f.model, &f.conditioning)),
+        dynamics: f.dynamics.as_ref().map(|d| (&f.model, d)),
+        input: Some(&input),
+        read_warnings: &f.read_warnings,
     };
-    let written = linkfit_products::output::write_output(dir, &f.fit, extras)?;
-    linkfit_products::output::record_input(dir, &f.request.with_absolute_paths())?;
-    Ok(written)
+    linkfit_products::output::write_output(dir, &f.fit, extras)
 }

@@ -4,6 +4,7 @@
 use linkfit_data::{FitRequest, Model, Trial};
 
 use crate::condition::ConditionReport;
+use crate::dynamics::Dynamics;
 use crate::estimate::{Fit, Kinematics};
 
 /// A fitted trial and what the stages said on the way.
@@ -24,4 +25,10 @@ pub struct Fitted {
     pub conditioning: ConditionReport,
     /// Lines for the user: what calibration reconstructed, regression distances.
     pub notes: Vec<String>,
+    /// Inverse dynamics, when the request asks for it.
+    pub dynamics: Option<Dynamics>,
+    /// What the reader said about the trial file: a header that disagrees with the data, a
+    /// frame count taken from another parameter... (`linkfit_io::Recording::warnings`); empty
+    /// for a trial made in memory. `summary.json` lists them first under `warnings`.
+    pub read_warnings: Vec<String>,
 }

@@ -9,10 +9,11 @@
 //!
 //! This crate does no I/O except reading model and label-map files, and knows no trial format.
 
+pub mod loads;
 pub mod model;
 pub mod request;
 pub mod trial;
 
 pub use model::Model;
-pub use request::{AngleSequence, FitRequest};
+pub use request::{AngleSequence, DynamicsRequest, FitRequest, MomentFrame, PlateAssignment};
 pub use trial::{Markers, Trial};

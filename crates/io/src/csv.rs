@@ -20,7 +20,7 @@ use std::io::Write;
 use std::path::Path;
 
 use super::atomic::write_atomic;
-use super::trc::{push_number, push_u64};
+use super::number::{push_significant, push_u64};
 use super::{Error, ErrorKind};
 use linkfit_data::trial::Trial;
 
@@ -55,14 +55,14 @@ pub fn write_to<W: Write>(w: &mut W, trial: &Trial) -> std::io::Result<()> {
     for f in 0..m.n_frames() {
         push_u64(&mut buf, u64::from(trial.first_frame) + f as u64);
         buf.push(b',');
-        push_number(&mut buf, f as f64 / trial.point_rate_hz);
+        push_significant(&mut buf, f as f64 / trial.point_rate_hz);
         for p in &raw[f * n_markers..(f + 1) * n_markers] {
             if p[0].is_nan() {
                 buf.extend_from_slice(b",,,");
             } else {
                 for &c in p {
                     buf.push(b',');
-                    push_number(&mut buf, c);
+                    push_significant(&mut buf, c);
                 }
             }
         }
@@ -94,7 +94,7 @@ mod tests {
 
     #[test]
     fn rows_in_metres_with_empty_cells_and_quoted_labels() {
-        let mut m = Markers::new(vec!["A".into(), "B,\"2\"".into()], 3);
+        let mut m = Markers::new(vec!["A".into(), "B,\"2\"".into()], 3).unwrap();
         m.set(0, 0, Some(Vector3::new(0.1, -0.25, 1.0)));
         m.set(1, 1, Some(Vector3::new(1e-4, 0.0, -2.5)));
         let mut t = Trial::from_markers(m, 200.0);
@@ -113,7 +113,7 @@ mod tests {
 
     #[test]
     fn refuses_a_bad_rate() {
-        let t = Trial::from_markers(Markers::new(vec!["A".into()], 1), 0.0);
+        let t = Trial::from_markers(Markers::new(vec!["A".into()], 1).unwrap(), 0.0);
         let p = std::env::temp_dir().join(format!("linkfit-csv-{}.csv", std::process::id()));
         let e = write(&p, &t).unwrap_err();
         assert!(e.to_string().contains("point rate"), "{e}");

@@ -5,24 +5,30 @@
 use std::error::Error;
 
 use linkfit::batch::{BatchError, TrialError};
+use linkfit::dynamics::{DynamicsError, PlateError};
 use linkfit::estimate::{AnatomyError, CalibrationError, FitError, Warning};
-use linkfit::pipeline::PipelineError;
+use linkfit::pipeline::{PipelineError, NOTE_DYNAMICS_UNFILTERED};
 use linkfit::skin::SkinError;
 
 /// The flag that helps with `e` (any error in its chain), if one does.
-pub fn for_error(e: &anyhow::Error) -> Option<&'static str> {
+pub fn for_error(e: &anyhow::Error) -> Option<String> {
     e.chain().find_map(of)
 }
 
 /// The flag that helps with a warning, if one does.
-pub fn for_warning(w: &Warning) -> Option<&'static str> {
+pub fn for_warning(w: &Warning) -> Option<String> {
     match w {
-        Warning::FragileTriad { .. } => Some("--frames cluster"),
+        Warning::FragileTriad { .. } => Some("--frames cluster".into()),
         _ => None,
     }
 }
 
-/// `message`, with the flag that helps with `e` in parentheses.
+/// The flag that helps with a note of a fit, if one does.
+pub fn for_note(note: &str) -> Option<String> {
+    (note == NOTE_DYNAMICS_UNFILTERED).then(|| "--lowpass HZ".into())
+}
+
+/// `message`, with the flag that helps in parentheses.
 pub fn with_flag(message: impl std::fmt::Display, flag: Option<&str>) -> String {
     match flag {
         Some(f) => format!("{message} ({f})"),
@@ -30,7 +36,7 @@ pub fn with_flag(message: impl std::fmt::Display, flag: Option<&str>) -> String 
     }
 }
 
-fn of(e: &(dyn Error + 'static)) -> Option<&'static str> {
+fn of(e: &(dyn Error + 'static)) -> Option<String> {
     if let Some(e) = e.downcast_ref::<PipelineError>() {
         return pipeline(e);
     }
@@ -55,59 +61,84 @@ fn of(e: &(dyn Error + 'static)) -> Option<&'static str> {
     if let Some(e) = e.downcast_ref::<BatchError>() {
         return batch(e);
     }
+    if let Some(e) = e.downcast_ref::<DynamicsError>() {
+        return dynamics(e);
+    }
+    if let Some(e) = e.downcast_ref::<PlateError>() {
+        return plate(e);
+    }
     None
 }
 
 /// The flag for a failed trial of a batch.
-pub fn for_pipeline(e: &PipelineError) -> Option<&'static str> {
+pub fn for_pipeline(e: &PipelineError) -> Option<String> {
     pipeline(e)
 }
 
-fn pipeline(e: &PipelineError) -> Option<&'static str> {
+fn pipeline(e: &PipelineError) -> Option<String> {
     match e {
         PipelineError::Fit(e) => fit(e),
         PipelineError::Anatomy(e) => anatomy(e),
         PipelineError::Calibration(e) => calibration(e),
-        PipelineError::Io(_) | PipelineError::Model(_) | PipelineError::Condition { .. } => None,
-    }
-}
-
-fn fit(e: &FitError) -> Option<&'static str> {
-    match e {
-        FitError::MarkersAbsent { .. } => Some("--map FILE"),
+        PipelineError::Dynamics(e) => dynamics(e),
         _ => None,
     }
 }
 
-fn anatomy(e: &AnatomyError) -> Option<&'static str> {
+fn fit(e: &FitError) -> Option<String> {
     match e {
-        AnatomyError::MarkerAbsent { .. } => Some("--static TRIAL"),
+        FitError::MarkersAbsent { .. } => Some("--map FILE".into()),
         _ => None,
     }
 }
 
-fn calibration(e: &CalibrationError) -> Option<&'static str> {
+fn anatomy(e: &AnatomyError) -> Option<String> {
     match e {
-        CalibrationError::ClusterMismatch(_) => Some("--cluster-tolerance-mm MM"),
+        AnatomyError::MarkerAbsent { .. } => Some("--static TRIAL".into()),
         _ => None,
     }
 }
 
-fn skin(e: &SkinError) -> Option<&'static str> {
+fn calibration(e: &CalibrationError) -> Option<String> {
     match e {
-        SkinError::MarkerAbsent { .. } => Some("--map FILE"),
+        CalibrationError::ClusterMismatch(_) => Some("--cluster-tolerance-mm MM".into()),
+        _ => None,
+    }
+}
+
+fn skin(e: &SkinError) -> Option<String> {
+    match e {
+        SkinError::MarkerAbsent { .. } => Some("--map FILE".into()),
         SkinError::Fit(e) => fit(e),
         SkinError::Anatomy(e) => anatomy(e),
         _ => None,
     }
 }
 
-fn batch(e: &BatchError) -> Option<&'static str> {
+fn batch(e: &BatchError) -> Option<String> {
     match e {
         BatchError::OutputIsInput { .. }
         | BatchError::OutputHoldsInput { .. }
-        | BatchError::OutputIsFile { .. } => Some("--out"),
-        BatchError::OutputNotEmpty { .. } => Some("--force, or another --out"),
+        | BatchError::OutputIsFile { .. } => Some("--out".into()),
+        BatchError::OutputNotEmpty { .. } => Some("--force, or another --out".into()),
+        _ => None,
+    }
+}
+
+fn dynamics(e: &DynamicsError) -> Option<String> {
+    match e {
+        DynamicsError::Plate(e) => plate(e),
+        DynamicsError::PlateAssignment { .. } => Some("--plate N=SIDE".into()),
+        DynamicsError::Mass { .. } | DynamicsError::NoMass { .. } => Some("--mass KG".into()),
+        _ => None,
+    }
+}
+
+fn plate(e: &PlateError) -> Option<String> {
+    match e {
+        PlateError::UnknownType { plate, .. } | PlateError::MissingChannel { plate, .. } => {
+            Some(format!("--plate {plate}=none"))
+        }
         _ => None,
     }
 }

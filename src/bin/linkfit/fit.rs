@@ -85,6 +85,9 @@ pub struct Args {
     /// Signal conditioning: --fill-gaps, --lowpass.
     #[command(flatten)]
     pub conditioning: crate::condition_args::ConditionArgs,
+    /// Inverse dynamics: --dynamics, --mass, --grf, --grf-setup, --plate, --moments-in.
+    #[command(flatten)]
+    pub dynamics: crate::dynamics_args::DynamicsArgs,
     /// Also write `OUT/report.html`, the self-contained HTML report.
     #[arg(long)]
     pub report: bool,
@@ -93,13 +96,19 @@ pub struct Args {
     #[arg(long, value_name = "SEGMENT", requires = "report")]
     pub skin: Option<String>,
     /// Also write exports, comma separated: `mot` (`OUT/angles.mot`), `c3d` (`OUT/fit.c3d`),
-    /// `bvh` (`OUT/fit.bvh`), or `all`.
+    /// `bvh` (`OUT/fit.bvh`), `sto` (with --dynamics: `OUT/inverse_dynamics.sto`), or `all`.
     #[arg(long, value_parser = crate::export::parse_formats)]
     pub export: Option<crate::export::Formats>,
 }
 
 /// Runs `linkfit fit`.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    if let Some(f) = &args.export {
+        // `all` includes sto, which a fit without dynamics skips; naming it alone is a mistake.
+        if f.0 == [linkfit::export::ExportFormat::Sto] && !args.dynamics.dynamics {
+            anyhow::bail!("--export sto writes the joint moments of inverse dynamics: add --dynamics (and --mass KG)");
+        }
+    }
     // The model and the map first: their errors do not depend on the output folder.
     let model = linkfit::model::load(&args.model)?;
     let map = args
@@ -116,6 +125,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(m) = args.map.as_ref() {
         all_inputs.push(m.clone());
     }
+    all_inputs.extend(args.dynamics.inputs());
     batch::prepare_output(&args.out, &all_inputs, args.force)?;
     let static_trial = args
         .static_trial
@@ -138,13 +148,27 @@ fn run_single(
 ) -> anyhow::Result<()> {
     let rec = linkfit::pipeline::read_recording(trial_path)?;
     let req = request(args, trial_path);
-    let fitted = linkfit::pipeline::run_trial(&req, model, map.as_ref(), rec.trial, static_trial)?;
+    let mut fitted = linkfit::pipeline::run_trial_with(
+        &req,
+        model,
+        map.as_ref(),
+        rec.trial,
+        static_trial,
+        rec.c3d.as_ref(),
+    )?;
+    fitted.read_warnings = rec.warnings;
+    for w in &fitted.read_warnings {
+        eprintln!("warning: {}: {w}", trial_path.display());
+    }
     let fitted = linkfit::pipeline::FittedTrial {
         fitted,
         c3d_parameters: rec.c3d,
     };
     for n in &fitted.notes {
-        println!("{n}");
+        println!(
+            "{}",
+            crate::advice::with_flag(n, crate::advice::for_note(n).as_deref())
+        );
     }
     let written = linkfit::pipeline::write_outputs(&args.out, &fitted)
         .with_context(|| format!("writing the fit into {}", args.out.display()))?;
@@ -156,12 +180,18 @@ fn run_single(
         "{}",
         linkfit::output::conditioning_text(&fitted.conditioning, &fitted.model)
     );
+    if let Some(d) = &fitted.dynamics {
+        print!(
+            "{}",
+            linkfit::output::dynamics::dynamics_text(&fitted.model, d, &fitted.fit)
+        );
+    }
     println!("\nwrote:");
     for p in written {
         println!("  {}", p.display());
     }
     if args.report {
-        let page = args.out.join("report.html");
+        let page = args.out.join(linkfit::output::names::REPORT);
         crate::report::write(&page, &fitted, args.skin.as_deref())?;
         println!("  {}", page.display());
     }
@@ -193,6 +223,7 @@ fn request(args: &Args, trial: &Path) -> FitRequest {
         cluster_tolerance_m: args.cluster_tolerance_mm.map(|mm| mm * 1e-3),
         fill_gaps: args.conditioning.fill_gaps,
         lowpass_hz: args.conditioning.lowpass,
+        dynamics: args.dynamics.request(),
     }
 }
 
@@ -229,7 +260,7 @@ fn run_batch(
     let progress = |r: &batch::TrialResult| {
         if let Some(e) = &r.error {
             let flag = r.cause.as_deref().and_then(crate::advice::for_pipeline);
-            bar.suspend(|| eprintln!("failed: {}", crate::advice::with_flag(e, flag)));
+            bar.suspend(|| eprintln!("failed: {}", crate::advice::with_flag(e, flag.as_deref())));
         }
         bar.inc(1);
     };

@@ -8,6 +8,7 @@ mod advice;
 mod condition_args;
 mod convert;
 mod demo;
+mod dynamics_args;
 mod export;
 mod fit;
 mod inspect;
@@ -63,9 +64,10 @@ fn main() {
         Command::Demo(a) => demo::run(a),
     };
     if let Err(e) = result {
+        let flag = advice::for_error(&e);
         eprintln!(
             "error: {}",
-            advice::with_flag(format!("{e:#}"), advice::for_error(&e))
+            advice::with_flag(format!("{e:#}"), flag.as_deref())
         );
         std::process::exit(1);
     }

@@ -66,7 +66,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     for w in &fitted.fit.warnings {
         eprintln!(
             "warning: {}",
-            crate::advice::with_flag(w, crate::advice::for_warning(w))
+            crate::advice::with_flag(w, crate::advice::for_warning(w).as_deref())
         );
     }
     let opts = SkinOptions {

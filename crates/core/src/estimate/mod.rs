@@ -19,6 +19,8 @@
 //! - [`regression`]: Bell and Harrington hip-centre regressions;
 //! - [`vmarkers`]: validation by virtual markers (Eq. 8), summarised by [`stats`];
 //! - [`triad_check`]: how well-conditioned each triad is on a trial's markers;
+//! - [`rotation`]: the nearest rotation (every least-squares rotation: cluster fits, constant
+//!   rotations between posture series);
 //! - [`euler`]: Euler angles of postures (x-y-z, z-x-y);
 //! - [`svd3`]: the 3x3 singular value decomposition Step 2 rests on.
 //!
@@ -40,6 +42,7 @@ pub mod options;
 pub mod points;
 pub mod regression;
 pub mod resolve;
+pub mod rotation;
 pub mod stats;
 pub mod svd3;
 pub mod tentative;

@@ -82,6 +82,25 @@ pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model
         })?;
         segments[new].anatomical = Some(def);
     }
+    // Inertial parameters, over the segment's points as anatomical frames are.
+    for (new, &old) in order.iter().enumerate() {
+        let s = &file.segments[old];
+        let Some(i) = &s.inertia else { continue };
+        let seg = s.name.get_ref();
+        let part = joints
+            .iter()
+            .find(|j| j.child == new)
+            .and_then(|j| j.kind)
+            .map(|k| match k {
+                JointKind::Hip => super::BsipPart::Thigh,
+                JointKind::Knee => super::BsipPart::Shank,
+                JointKind::Ankle => super::BsipPart::Foot,
+            });
+        let point = |what: &str, text: &str| segment_point(what, text, new, &segments, &joints);
+        let def = super::inertia::check(i.get_ref(), part, &point)
+            .map_err(|m| src.err(Some(i.span()), format!("segment {seg}: inertia: {m}")))?;
+        segments[new].inertia = Some(def);
+    }
     Ok(Model {
         name: src.model.clone(),
         description: file.description.trim().to_string(),
@@ -470,7 +489,7 @@ fn parents_first(parent: &[Option<usize>]) -> Vec<usize> {
     let mut placed = vec![false; n];
     while order.len() < n {
         for i in 0..n {
-            if !placed[i] && parent[i].map_or(true, |p| placed[p]) {
+            if !placed[i] && parent[i].is_none_or(|p| placed[p]) {
                 placed[i] = true;
                 order.push(i);
             }
@@ -509,6 +528,7 @@ fn assemble(
                     .map(|l| l.get_ref().clone())
                     .unwrap_or_default(),
                 anatomical: None,
+                inertia: None,
             }
         })
         .collect();

@@ -9,10 +9,12 @@
 pub mod check;
 mod error;
 pub mod file;
+pub mod inertia;
 pub mod labels;
 
 pub use error::ModelError;
 pub use file::{from_toml_str, load, load_file};
+pub use inertia::{BsipPart, BsipTable, InertiaDef, MassSpec};
 pub use labels::LabelMap;
 
 /// A named point of the model: a point of a triad, a joint's prior, a regression's input, or a
@@ -105,6 +107,8 @@ pub struct Segment {
     pub landmarks: Vec<String>,
     /// The segment's anatomical frame (Step 3), when the model defines one.
     pub anatomical: Option<AnatomicalFrameDef>,
+    /// The segment's inertial parameters for inverse dynamics ([`inertia`]), when declared.
+    pub inertia: Option<InertiaDef>,
 }
 
 /// A local axis of a frame: of an anatomical frame definition, or the direction of a skin-motion

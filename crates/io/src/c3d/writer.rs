@@ -3,7 +3,7 @@
 //!
 //! The parameters the trial was read with, when given ([`write_with_parameters`]), are kept; those that
 //! describe the data are rewritten so that the file is self-consistent: POINT (USED, FRAMES,
-//! LABELS, LABELS2..., DESCRIPTIONS..., SCALE, RATE, UNITS, DATA_START), ANALOG (USED,
+//! LONG_FRAMES, LABELS, LABELS2..., DESCRIPTIONS..., SCALE, RATE, UNITS, DATA_START), ANALOG (USED,
 //! LABELS..., DESCRIPTIONS..., UNITS..., SCALE... = 1, OFFSET... = 0, GEN_SCALE = 1, RATE,
 //! FORMAT), EVENT (USED, TIMES, LABELS, CONTEXTS), FORCE_PLATFORM (USED, TYPE, CORNERS, ORIGIN,
 //! CHANNEL, CAL_MATRIX) and TRIAL:ACTUAL_START_FIELD / ACTUAL_END_FIELD. Lists longer than 255
@@ -11,6 +11,12 @@
 //! memory gets a minimal parameter section (POINT, ANALOG, FORCE_PLATFORM, and EVENT when it
 //! has events). Points are written in the trial's `units`; analog values as floats in
 //! physical units.
+//!
+//! A trial longer than 65535 frames is written as Vicon and C3Dserver write one: POINT:FRAMES
+//! = 65535, the count in POINT:LONG_FRAMES (a float) and the frame range in
+//! TRIAL:ACTUAL_START_FIELD / ACTUAL_END_FIELD, so that a reader that knows either convention
+//! reads it whole (py-c3d 0.6 takes the TRIAL range, ezc3d 1.7.2 LONG_FRAMES). A float
+//! POINT:FRAMES, which linkfit wrote before and still reads, makes ezc3d refuse the file.
 
 use std::io::Write;
 use std::path::Path;
@@ -66,6 +72,7 @@ impl Plan {
         if n_markers > 65535 {
             return Err(format!("{n_markers} markers (C3D holds at most 65535)"));
         }
+        beyond_float_range(trial)?;
         let (n_analog, spf) = match &trial.analog {
             Some(a) if !a.channels.is_empty() => {
                 let ratio = a.rate_hz / trial.point_rate_hz;
@@ -189,6 +196,24 @@ fn count_param(name: &str, n: usize) -> Parameter {
     }
 }
 
+/// POINT:FRAMES, and POINT:LONG_FRAMES when the trial is long or the parameters had it: a
+/// trial of more than 65535 frames gets POINT:FRAMES = 65535 (an integer at all its 16 bits,
+/// as Vicon writes it; a float there makes ezc3d refuse the file) and its count in
+/// POINT:LONG_FRAMES (a float, as C3Dserver writes it), besides the frame range in
+/// TRIAL:ACTUAL_START_FIELD / ACTUAL_END_FIELD ([`set_trial_range`]).
+fn set_frame_count(g: &mut super::parameters::Group, n: usize) {
+    g.set(count_param("FRAMES", n.min(65535)));
+    let had_long = g
+        .get("LONG_FRAMES")
+        .map(|p| matches!(p.data, ParamData::Int(_)));
+    match had_long {
+        Some(true) if n <= 32767 => g.set(Parameter::int("LONG_FRAMES", n as i16)),
+        Some(_) => g.set(Parameter::float("LONG_FRAMES", n as f32)),
+        None if n > 65535 => g.set(Parameter::float("LONG_FRAMES", n as f32)),
+        None => {}
+    }
+}
+
 /// Removes `BASE`, `BASE2`, `BASE3`... and writes `values` split 255 to a parameter.
 fn set_split<T: Clone>(
     ps: &mut Parameters,
@@ -258,7 +283,7 @@ fn set_point(ps: &mut Parameters, trial: &Trial, scale: f32) {
     set_split(ps, "POINT", "DESCRIPTIONS", &descriptions, strings_param);
     let g = ps.group_mut("POINT");
     g.set(count_param("USED", n));
-    g.set(count_param("FRAMES", trial.n_frames()));
+    set_frame_count(g, trial.n_frames());
     g.set(Parameter::float("SCALE", scale));
     g.set(Parameter::float("RATE", trial.point_rate_hz as f32));
     g.set(Parameter::string("UNITS", trial.units.as_str()));
@@ -286,10 +311,12 @@ fn set_analog(ps: &mut Parameters, trial: &Trial, n: usize, spf: usize) {
     let g = ps.group_mut("ANALOG");
     g.set(count_param("USED", n));
     g.set(Parameter::float("GEN_SCALE", 1.0));
+    // No channels: rate 0, as the header's 0 samples per frame says (py-c3d refuses a file
+    // whose ANALOG:RATE / POINT:RATE differs from the header's samples per frame).
     let rate = if n > 0 {
         trial.point_rate_hz * spf as f64
     } else {
-        trial.point_rate_hz
+        0.0
     };
     g.set(Parameter::float("RATE", rate as f32));
     g.set(Parameter::string("FORMAT", "SIGNED"));
@@ -350,6 +377,10 @@ fn set_force_platforms(ps: &mut Parameters, trial: &Trial, from_m: f64) {
         origin.extend(p.origin.iter().map(|v| (v * from_m) as f32));
     }
     g.set(Parameter::floats("CORNERS", vec![3, 4, n], corners));
+    if let Some([a, b]) = fps.iter().find_map(|p| p.zero) {
+        let z = |v: u32| v.min(32767) as i16;
+        g.set(Parameter::ints("ZERO", vec![z(a), z(b)]));
+    }
     g.set(Parameter::floats("ORIGIN", vec![3, n], origin));
     let per = fps.iter().map(|p| p.channels.len()).max().unwrap_or(0);
     let mut channels = Vec::with_capacity(per * n);
@@ -375,7 +406,7 @@ fn set_force_platforms(ps: &mut Parameters, trial: &Trial, from_m: f64) {
         for p in fps {
             match &p.cal_matrix {
                 Some(m) if m.len() == cal_len => cal.extend(m.iter().map(|&v| v as f32)),
-                _ => cal.extend(std::iter::repeat(0.0f32).take(cal_len)),
+                _ => cal.extend(std::iter::repeat_n(0.0f32, cal_len)),
             }
         }
         g.set(Parameter::floats("CAL_MATRIX", vec![side, side, n], cal));
@@ -385,13 +416,13 @@ fn set_force_platforms(ps: &mut Parameters, trial: &Trial, from_m: f64) {
 }
 
 /// TRIAL:ACTUAL_START_FIELD / ACTUAL_END_FIELD (two 16-bit halves, low first) are updated
-/// when present, and added when the frame numbers do not fit the header's 16 bits.
+/// when present, and added when the frame numbers or the frame count do not fit 16 bits.
 fn set_trial_range(ps: &mut Parameters, trial: &Trial) {
     let first = trial.first_frame as u64;
     let last = first + trial.n_frames().max(1) as u64 - 1;
     let present = ps.get("TRIAL", "ACTUAL_START_FIELD").is_some()
         || ps.get("TRIAL", "ACTUAL_END_FIELD").is_some();
-    if !present && last <= 65535 {
+    if !present && last <= 65535 && trial.n_frames() <= 65535 {
         return;
     }
     let halves = |v: u64| {
@@ -403,4 +434,44 @@ fn set_trial_range(ps: &mut Parameters, trial: &Trial) {
     let g = ps.group_mut("TRIAL");
     g.set(Parameter::ints("ACTUAL_START_FIELD", halves(first)));
     g.set(Parameter::ints("ACTUAL_END_FIELD", halves(last)));
+}
+
+/// An error naming the first sample that C3D's 32-bit floats cannot hold (it would be written
+/// as an infinity): a marker coordinate in the trial's units, or an analog value.
+fn beyond_float_range(trial: &Trial) -> Result<(), String> {
+    let from_m = 1.0 / trial.units.to_metres();
+    let too_big = |v: f64| v.is_finite() && v.abs() > f64::from(f32::MAX);
+    let n = trial.markers.n_markers().max(1);
+    let far = trial
+        .markers
+        .raw_metres()
+        .iter()
+        .enumerate()
+        .find_map(|(i, p)| {
+            p.iter()
+                .map(|v| v * from_m)
+                .find(|v| too_big(*v))
+                .map(|v| (i, v))
+        });
+    if let Some((i, v)) = far {
+        let label = trial
+            .markers
+            .labels()
+            .get(i % n)
+            .map_or("?", |s| s.as_str());
+        return Err(format!(
+            "marker {label} in frame {} is at {v:e} {}, beyond the range of C3D's 32-bit floats",
+            u64::from(trial.first_frame) + (i / n) as u64,
+            trial.units
+        ));
+    }
+    for c in trial.analog.iter().flat_map(|a| &a.channels) {
+        if let Some(v) = c.values.iter().find(|v| too_big(**v)) {
+            return Err(format!(
+                "analog channel {:?} holds {v:e}, beyond the range of C3D's 32-bit floats",
+                c.label
+            ));
+        }
+    }
+    Ok(())
 }

@@ -4,22 +4,37 @@
 
 use serde_json::{json, Map, Value};
 
-use linkfit_core::estimate::{EulerAngles, Fit, Sequence};
+use nalgebra::Matrix3;
+
+use linkfit_core::estimate::euler::NEAR_SINGULAR_RAD;
+use linkfit_core::estimate::{ErrorStats, EulerAngles, Fit, Sequence};
 
 fn v3(v: &nalgebra::Vector3<f64>) -> Value {
     json!([v.x, v.y, v.z])
 }
 
+/// `sin` of [`NEAR_SINGULAR_RAD`] rounded down: a posture whose `A13 = sin(theta)` is smaller
+/// in magnitude is not near the singular configuration of x-y-z, so its angles need not be
+/// computed to know it.
+const NEAR_SINGULAR_SIN_BELOW: f64 = 0.9998;
+
+/// Whether the x-y-z decomposition of `a` is near its singular configuration (exactly as
+/// [`EulerAngles::near_singular`] says, computing the angles only where `|A13|` is close).
+fn near_singular(a: &Matrix3<f64>) -> bool {
+    a[(0, 2)].abs() >= NEAR_SINGULAR_SIN_BELOW && EulerAngles::of(a, Sequence::Xyz).near_singular
+}
+
 /// Frames in which the x-y-z decomposition of a posture is near its singular configuration
 /// (|theta| > 89°), for every segment (global posture) and joint (relative posture).
 pub fn near_singular_counts(fit: &Fit) -> Vec<(String, usize)> {
+    debug_assert!(NEAR_SINGULAR_SIN_BELOW < NEAR_SINGULAR_RAD.sin());
     let mut out = Vec::new();
     for s in &fit.segments {
         let c = s
             .link
             .iter()
             .flatten()
-            .filter(|p| EulerAngles::of(&p.rotation, Sequence::Xyz).near_singular)
+            .filter(|p| near_singular(&p.rotation))
             .count();
         out.push((s.name.clone(), c));
     }
@@ -31,7 +46,10 @@ pub fn near_singular_counts(fit: &Fit) -> Vec<(String, usize)> {
             .zip(ch.iter())
             .filter(|(u, l)| match (u, l) {
                 (Some(u), Some(l)) => {
-                    EulerAngles::of(&u.rotation.tr_mul(&l.rotation), Sequence::Xyz).near_singular
+                    // (A_uᵀ A_l)_13 alone decides most frames; the product only when close.
+                    let a13 = u.rotation.column(0).dot(&l.rotation.column(2));
+                    a13.abs() >= NEAR_SINGULAR_SIN_BELOW
+                        && near_singular(&u.rotation.tr_mul(&l.rotation))
                 }
                 _ => false,
             })
@@ -39,6 +57,20 @@ pub fn near_singular_counts(fit: &Fit) -> Vec<(String, usize)> {
         out.push((j.name.clone(), c));
     }
     out
+}
+
+/// v-marker error statistics: `frames`, then `mean_m`, `variance_m2`, `sd_m`, `rms_m`, `max_m`
+/// — all `null` when no frame was counted (missing, never zero).
+fn stats_value(st: &ErrorStats) -> Value {
+    let counted = |v: f64| (st.frames > 0 && v.is_finite()).then_some(v);
+    json!({
+        "frames": st.frames,
+        "mean_m": counted(st.mean_m),
+        "variance_m2": counted(st.variance_m2),
+        "sd_m": counted(st.sd_m),
+        "rms_m": counted(st.rms_m),
+        "max_m": counted(st.max_m),
+    })
 }
 
 /// The content of `summary.json` (keys documented in the README).
@@ -52,7 +84,7 @@ pub fn summary_json(fit: &Fit) -> Value {
                 "length_m": s.length_m,
                 "frame_method": s.method.as_str(),
                 "frames_with_pose": s.link.present(),
-                "vmarker_error": st,
+                "vmarker_error": st.map(stats_value),
             }),
         );
     }
@@ -84,19 +116,13 @@ pub fn summary_json(fit: &Fit) -> Value {
     }
     let mut vmarkers = Map::new();
     for v in &fit.vmarkers {
-        vmarkers.insert(
-            v.label.clone(),
-            json!({
-                "segment": fit.segments[v.segment].name,
-                "local_m": v.local.as_ref().map(v3),
-                "frames": v.stats.frames,
-                "mean_m": v.stats.mean_m,
-                "variance_m2": v.stats.variance_m2,
-                "sd_m": v.stats.sd_m,
-                "rms_m": v.stats.rms_m,
-                "max_m": v.stats.max_m,
-            }),
-        );
+        let mut entry = Map::new();
+        entry.insert("segment".into(), json!(fit.segments[v.segment].name));
+        entry.insert("local_m".into(), json!(v.local.as_ref().map(v3)));
+        if let Value::Object(st) = stats_value(&v.stats) {
+            entry.extend(st);
+        }
+        vmarkers.insert(v.label.clone(), Value::Object(entry));
     }
     let missing: Vec<Value> = fit
         .missing_runs()
@@ -139,7 +165,21 @@ pub fn record_input(
 ) -> Result<(), linkfit_io::Error> {
     use linkfit_io::{Error, ErrorKind};
     let path = dir.join("summary.json");
-    let text = std::fs::read(&path).map_err(|e| Error::new(&path, ErrorKind::Os(e)))?;
+    let text = std::fs::read(&path).map_err(|e| {
+        if e.kind() == std::io::ErrorKind::NotFound {
+            let why = if dir.is_dir() {
+                "no such file: this folder holds no fit (fit a trial into it first)"
+            } else {
+                "no such folder: give the output folder of a fit"
+            };
+            Error::new(
+                &path,
+                ErrorKind::Os(std::io::Error::new(std::io::ErrorKind::NotFound, why)),
+            )
+        } else {
+            Error::new(&path, ErrorKind::Os(e))
+        }
+    })?;
     let mut v: Value = serde_json::from_slice(&text)
         .map_err(|e| Error::malformed(&path, format!("not JSON: {e}")))?;
     let Some(obj) = v.as_object_mut() else {
@@ -157,7 +197,21 @@ pub fn record_input(
 pub fn read_input(dir: &std::path::Path) -> Result<linkfit_data::FitRequest, linkfit_io::Error> {
     use linkfit_io::{Error, ErrorKind};
     let path = dir.join("summary.json");
-    let text = std::fs::read(&path).map_err(|e| Error::new(&path, ErrorKind::Os(e)))?;
+    let text = std::fs::read(&path).map_err(|e| {
+        if e.kind() == std::io::ErrorKind::NotFound {
+            let why = if dir.is_dir() {
+                "no such file: this folder holds no fit (fit a trial into it first)"
+            } else {
+                "no such folder: give the output folder of a fit"
+            };
+            Error::new(
+                &path,
+                ErrorKind::Os(std::io::Error::new(std::io::ErrorKind::NotFound, why)),
+            )
+        } else {
+            Error::new(&path, ErrorKind::Os(e))
+        }
+    })?;
     let v: Value = serde_json::from_slice(&text)
         .map_err(|e| Error::malformed(&path, format!("not JSON: {e}")))?;
     let input = v.get("input").cloned().ok_or_else(|| {

@@ -91,6 +91,7 @@ mod tests {
                     ]),
                     landmarks: vec![],
                     anatomical: None,
+                    inertia: None,
                 },
                 Segment {
                     name: "thigh".into(),
@@ -99,6 +100,7 @@ mod tests {
                     frame: FrameMethod::Triad([m("GT"), m("LE"), m("ME")]),
                     landmarks: vec![],
                     anatomical: None,
+                    inertia: None,
                 },
                 Segment {
                     name: "shank".into(),
@@ -107,6 +109,7 @@ mod tests {
                     frame: FrameMethod::Triad([m("TT"), m("LM"), m("MM")]),
                     landmarks: vec![],
                     anatomical: None,
+                    inertia: None,
                 },
                 Segment {
                     name: "foot".into(),
@@ -115,6 +118,7 @@ mod tests {
                     frame: FrameMethod::Triad([m("CT"), m("MTP2"), m("MTP5")]),
                     landmarks: vec![],
                     anatomical: None,
+                    inertia: None,
                 },
             ],
             joints: vec![
@@ -158,6 +162,7 @@ mod tests {
         assert!(m.segments.iter().all(|s| s.anatomical.is_some()));
         for s in &mut m.segments {
             s.anatomical = None;
+            s.inertia = None;
         }
         for j in &mut m.joints {
             j.kind = None;
