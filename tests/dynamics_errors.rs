@@ -57,7 +57,10 @@ fn a_plate_channel_that_is_not_wired() {
     let e = fit_error(t, Some(75.0), "paper-right-leg");
     eprintln!("{e}");
     assert!(e.contains("walk.c3d") && e.contains("force platform 1") && e.contains("My channel"));
-    assert!(e.contains("entry 5 of FORCE_PLATFORM:CHANNEL") && e.contains("--plate 1=none"));
+    assert!(
+        e.contains("entry 5 of FORCE_PLATFORM:CHANNEL")
+            && e.contains("leave the plate out of the dynamics")
+    );
     let mut t = walk();
     t.force_platforms[0].channels.truncate(3);
     let e = fit_error(t, Some(75.0), "paper-right-leg");
@@ -73,7 +76,11 @@ fn an_unknown_plate_type_and_how_to_ignore_it() {
     t.force_platforms[0].kind = 7;
     let e = fit_error(t.clone(), Some(75.0), "paper-right-leg");
     eprintln!("{e}");
-    assert!(e.contains("force platform 1") && e.contains("type 7") && e.contains("--plate 1=none"));
+    assert!(
+        e.contains("force platform 1")
+            && e.contains("type 7")
+            && e.contains("leave it out of the dynamics")
+    );
     let mut req = FitRequest::new("t.c3d", "paper-right-leg");
     req.dynamics = Some(linkfit::request::DynamicsRequest {
         mass_kg: Some(75.0),
@@ -105,7 +112,11 @@ fn a_calibration_matrix_of_the_wrong_size() {
 fn loads_but_no_mass() {
     let e = fit_error(walk(), None, "paper-right-leg");
     eprintln!("{e}");
-    assert!(e.contains("walk.c3d") && e.contains("--mass KG") && e.contains("PROCESSING:Bodymass"));
+    assert!(
+        e.contains("walk.c3d")
+            && e.contains("needs the body mass in kg")
+            && e.contains("PROCESSING:Bodymass")
+    );
 }
 
 #[test]
@@ -145,7 +156,7 @@ fn a_plate_assignment_naming_nothing() {
             .to_string();
         eprintln!("{e}");
         assert!(
-            e.contains(&format!("--plate {plate}={to}")) && e.contains(expect),
+            e.contains(&format!("plate {plate} assigned to {to}")) && e.contains(expect),
             "{e}"
         );
     }
@@ -240,4 +251,48 @@ fn ground_reactions_that_do_not_cover_the_trial() {
             && e.contains("left")
     );
     let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn the_command_line_adds_the_flags_for_the_mass_and_the_plates() {
+    let d = dir("cli-flags");
+    let good = d.join("walk.c3d");
+    linkfit::io::write_trial(&good, &walk()).unwrap();
+    let mut t = walk();
+    t.force_platforms[0].kind = 7;
+    let bad = d.join("type7.c3d");
+    linkfit::io::write_trial(&bad, &t).unwrap();
+    assert!(!linkfit::io::read_trial(&bad)
+        .unwrap()
+        .force_platforms
+        .is_empty());
+    let run = |path: &Path, args: &[&str], out: &str| {
+        let o = Command::new(env!("CARGO_BIN_EXE_linkfit"))
+            .arg("fit")
+            .arg(path)
+            .args(["--model", "paper-right-leg", "--dynamics"])
+            .args(args)
+            .arg("--out")
+            .arg(d.join(out))
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(1));
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    let e = run(&bad, &["--mass", "75"], "a");
+    assert!(
+        e.contains("type 7") && e.contains("leave it out of the dynamics (--plate 1=none)"),
+        "{e}"
+    );
+    let e = run(&good, &[], "b");
+    assert!(
+        e.contains("needs the body mass in kg") && e.contains("(--mass KG)"),
+        "{e}"
+    );
+    let e = run(&good, &["--mass", "75", "--plate", "1=tail"], "c");
+    assert!(
+        e.contains("plate 1 assigned to tail") && e.contains("(--plate N=SIDE)"),
+        "{e}"
+    );
+    std::fs::remove_dir_all(&d).unwrap();
 }

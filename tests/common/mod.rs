@@ -1,12 +1,14 @@
 //! Shared helpers of the tests: what a test needs and how it skips without it ([`need`]: the
 //! shared recordings through `LINKFIT_DATA`, Chromium, Python's opensim), headless Chromium
-//! ([`chromium`]), and for the Step-3 tests the anatomical frames of DESIGN.md's table computed
-//! directly from true landmark positions and joint centres.
+//! ([`chromium`]), a deterministic random generator ([`lcg`]), and for the Step-3 tests the
+//! anatomical frames of DESIGN.md's table computed directly from true landmark positions and
+//! joint centres.
 
 #![allow(dead_code)]
 
 pub mod angles;
 pub mod chromium;
+pub mod lcg;
 pub mod need;
 
 use nalgebra::{Matrix3, Vector3};

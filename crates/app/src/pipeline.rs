@@ -42,6 +42,10 @@ impl std::ops::Deref for FittedTrial {
     }
 }
 
+/// The note of a fit with inverse dynamics whose markers were not low-passed (the command line
+/// adds which flag low-passes them).
+pub const NOTE_DYNAMICS_UNFILTERED: &str = "dynamics: the markers were not low-passed: accelerations (twice-differentiated positions) amplify their noise; low-pass them (6 Hz is usual for walking)";
+
 /// Why one trial could not be fitted. Each variant's message names the file, and where it
 /// applies the segment, joint, marker or frame.
 #[derive(Debug, thiserror::Error)]
@@ -72,9 +76,10 @@ pub enum PipelineError {
     /// The global solver.
     #[error(transparent)]
     Global(#[from] GlobalError),
-    /// The request contradicts itself.
-    #[error("{0}")]
-    Request(String),
+    /// The global solver's marker positions are to come from the static trial, and there is
+    /// none.
+    #[error("the global solver's marker positions are to come from the static trial, and no static trial was given")]
+    StaticMarkersWithoutStatic,
     /// Inverse dynamics.
     #[error(transparent)]
     Dynamics(#[from] linkfit_core::dynamics::DynamicsError),
@@ -258,9 +263,7 @@ pub fn run_trial_with(
     })?;
     let mut static_for_markers: Option<Trial> = None;
     if req.marker_positions == MarkerSource::Static && static_trial.is_none() {
-        return Err(PipelineError::Request(
-            "marker positions from the static trial need a static trial (--static)".into(),
-        ));
+        return Err(PipelineError::StaticMarkersWithoutStatic);
     }
     if let Some(mut st) = static_trial {
         linkfit_data::model::labels::apply(&mut st, &model, map)?;
@@ -378,10 +381,7 @@ pub fn run_trial_with(
                 notes.push(format!("dynamics: {w}"));
             }
             if req.lowpass_hz.is_none() {
-                notes.push(
-                    "dynamics: the markers were not low-passed: accelerations (twice-differentiated positions) amplify their noise; give --lowpass HZ (6 Hz is usual for walking)"
-                        .into(),
-                );
+                notes.push(NOTE_DYNAMICS_UNFILTERED.into());
             }
             Some(dy)
         }

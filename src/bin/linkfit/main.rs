@@ -4,6 +4,7 @@
 
 use clap::{Parser, Subcommand};
 
+mod advice;
 mod condition_args;
 mod convert;
 mod demo;
@@ -63,7 +64,11 @@ fn main() {
         Command::Demo(a) => demo::run(a),
     };
     if let Err(e) = result {
-        eprintln!("error: {e:#}");
+        let flag = advice::for_error(&e);
+        eprintln!(
+            "error: {}",
+            advice::with_flag(format!("{e:#}"), flag.as_deref())
+        );
         std::process::exit(1);
     }
 }

@@ -43,7 +43,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use linkfit_data::model::{AnatomicalPoint, BsipPart, BsipTable, InertiaDef, MassSpec, Model};
+use linkfit_data::model::{BsipPart, BsipTable, InertiaDef, MassSpec, Model, Point};
 
 /// One row of a table: mass fraction, centre of mass fraction from the proximal end, radii of
 /// gyration (fractions of the length) about the sagittal, transverse and longitudinal axes.
@@ -138,7 +138,7 @@ pub fn segment_inertia(
     name: &str,
     def: &InertiaDef,
     body_mass_kg: f64,
-    mean_local: &dyn Fn(&AnatomicalPoint) -> Result<Vector3<f64>, String>,
+    mean_local: &dyn Fn(&Point) -> Result<Vector3<f64>, String>,
 ) -> Result<SegmentInertia, String> {
     let mut mass = None;
     let mut com = None;
@@ -242,14 +242,14 @@ mod tests {
         // flexion axis m (0.329 L)².
         let def = InertiaDef {
             table: Some((BsipTable::DeLevaMale, BsipPart::Thigh)),
-            from: Some(AnatomicalPoint::Joint("hip".into())),
-            to: Some(AnatomicalPoint::Joint("knee".into())),
+            from: Some(Point::Joint("hip".into())),
+            to: Some(Point::Joint("knee".into())),
             mass: None,
             com_m: None,
             inertia_kg_m2: None,
         };
-        let pts = |p: &AnatomicalPoint| match p {
-            AnatomicalPoint::Joint(j) if j == "hip" => Ok(Vector3::zeros()),
+        let pts = |p: &Point| match p {
+            Point::Joint(j) if j == "hip" => Ok(Vector3::zeros()),
             _ => Ok(Vector3::new(0.0, -0.45, 0.0)),
         };
         let s = segment_inertia("thigh", &def, 72.6, &pts).unwrap();
@@ -269,14 +269,14 @@ mod tests {
         let r = table_row(BsipTable::DeLevaFemale, BsipPart::Foot);
         let def = InertiaDef {
             table: Some((BsipTable::DeLevaFemale, BsipPart::Foot)),
-            from: Some(AnatomicalPoint::Marker("HEEL".into())),
-            to: Some(AnatomicalPoint::Marker("TOE".into())),
+            from: Some(Point::Marker("HEEL".into())),
+            to: Some(Point::Marker("TOE".into())),
             mass: Some(MassSpec::Kg(1.0)),
             com_m: None,
             inertia_kg_m2: None,
         };
-        let pts = |p: &AnatomicalPoint| match p {
-            AnatomicalPoint::Marker(m) if m == "HEEL" => Ok(Vector3::new(0.0, -0.03, 0.0)),
+        let pts = |p: &Point| match p {
+            Point::Marker(m) if m == "HEEL" => Ok(Vector3::new(0.0, -0.03, 0.0)),
             _ => Ok(Vector3::new(0.25, -0.03, 0.0)),
         };
         let s = segment_inertia("foot", &def, 60.0, &pts).unwrap();

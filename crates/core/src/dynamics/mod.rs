@@ -51,7 +51,7 @@ pub use plates::{plate_loads, PlateError, PlateLoads, PlateOptions};
 use crate::condition::Butterworth;
 use crate::estimate::{Fit, Kinematics, Pose, Sequence};
 use linkfit_data::loads::ExternalLoads;
-use linkfit_data::model::{AnatomicalPoint, JointKind, Model, Side};
+use linkfit_data::model::{JointKind, Model, Point, Side};
 use linkfit_data::trial::Trial;
 use linkfit_data::{MomentFrame, PlateAssignment};
 
@@ -117,8 +117,8 @@ pub enum DynamicsError {
         /// What is wrong.
         what: String,
     },
-    /// A `--plate N=SIDE` that names no plate or no foot.
-    #[error("{source_name}: --plate {plate}={to}: {what}")]
+    /// A plate assignment (plate N to a side or segment) that names no plate or no foot.
+    #[error("{source_name}: plate {plate} assigned to {to}: {what}")]
     PlateAssignment {
         /// The trial.
         source_name: String,
@@ -130,7 +130,7 @@ pub enum DynamicsError {
         what: String,
     },
     /// The body mass is not a mass.
-    #[error("{source_name}: body mass {mass_kg} kg ({from}) is not a body mass: give --mass KG")]
+    #[error("{source_name}: body mass {mass_kg} kg ({from}) is not a body mass: give the body mass in kg")]
     Mass {
         /// The trial.
         source_name: String,
@@ -140,7 +140,9 @@ pub enum DynamicsError {
         from: String,
     },
     /// No body mass was given and the trial's file names none.
-    #[error("{source_name}: inverse dynamics needs the body mass, and none was given: add --mass KG ({why})")]
+    #[error(
+        "{source_name}: inverse dynamics needs the body mass in kg, and none was given ({why})"
+    )]
     NoMass {
         /// The trial.
         source_name: String,
@@ -163,14 +165,6 @@ pub enum DynamicsError {
         /// What does not match.
         what: String,
     },
-}
-
-fn source_name(trial: &Trial) -> String {
-    if trial.source.is_empty() {
-        "<in-memory trial>".into()
-    } else {
-        trial.source.clone()
-    }
 }
 
 /// The ground reactions of every force platform of `trial` except those in `ignore` (0-based),
@@ -305,12 +299,12 @@ pub struct Dynamics {
 
 /// The anatomical pose of segment `s` in frame `t` (the frame the kinematics describe).
 fn pose_at(kin: &Kinematics, s: usize, t: usize) -> Option<Pose> {
-    kin.segments.get(s)?.poses.poses.get(t).copied().flatten()
+    kin.segments.get(s)?.poses.pose(t).copied()
 }
 
 /// Segment `s`'s anatomical poses, per frame.
-fn anatomical_poses(kin: &Kinematics, s: usize) -> &[Option<Pose>] {
-    &kin.segments[s].poses.poses
+fn anatomical_poses(kin: &Kinematics, s: usize) -> Vec<Option<Pose>> {
+    kin.segments[s].poses.iter().map(|p| p.copied()).collect()
 }
 
 /// Mean position of a point in segment `s`'s frame over the frames where both exist.
@@ -320,12 +314,12 @@ fn mean_local(
     fit: &Fit,
     kin: &Kinematics,
     s: usize,
-    p: &AnatomicalPoint,
+    p: &Point,
 ) -> Result<Vector3<f64>, String> {
     let n = trial.n_frames();
     // Indices resolved once: a joint's centres, or the markers (all present in the trial).
     let joint = match p {
-        AnatomicalPoint::Joint(j) => model.joint_index(j).and_then(|ji| fit.joints.get(ji)),
+        Point::Joint(j) => model.joint_index(j).and_then(|ji| fit.joints.get(ji)),
         _ => None,
     };
     let markers: Option<Vec<usize>> = p
@@ -424,7 +418,7 @@ pub fn segment_inertias(
     kin: &Kinematics,
     body_mass_kg: f64,
 ) -> Result<Vec<Option<SegmentInertia>>, DynamicsError> {
-    let source = source_name(trial);
+    let source = trial.source_name();
     let mut inertia = Vec::with_capacity(model.segments.len());
     for (s, seg) in model.segments.iter().enumerate() {
         match &seg.inertia {
@@ -436,7 +430,7 @@ pub fn segment_inertias(
             }
             None => inertia.push(None),
             Some(def) => {
-                let local = |p: &AnatomicalPoint| mean_local(trial, model, fit, kin, s, p);
+                let local = |p: &Point| mean_local(trial, model, fit, kin, s, p);
                 let si = inertia::segment_inertia(&seg.name, def, body_mass_kg, &local).map_err(
                     |what| DynamicsError::Inertia {
                         source_name: source.clone(),
@@ -469,7 +463,7 @@ pub fn inverse_dynamics(
         || fit.n_frames != n
     {
         return Err(DynamicsError::Mismatch {
-            source_name: source_name(trial),
+            source_name: trial.source_name(),
             what: format!(
                 "the fit ({}) is not of model {} on this trial",
                 fit.model, model.name
@@ -482,7 +476,7 @@ pub fn inverse_dynamics(
         inertia,
         motion: Motion::Poses {
             poses: (0..model.segments.len())
-                .map(|s| std::borrow::Cow::Borrowed(anatomical_poses(kin, s)))
+                .map(|s| std::borrow::Cow::Owned(anatomical_poses(kin, s)))
                 .collect(),
             rate_hz: trial.point_rate_hz,
         },
@@ -537,7 +531,7 @@ fn check_mass(trial: &Trial, opts: &DynamicsOptions) -> Result<(), DynamicsError
         Ok(())
     } else {
         Err(DynamicsError::Mass {
-            source_name: source_name(trial),
+            source_name: trial.source_name(),
             mass_kg: m,
             from: opts.mass_source.clone(),
         })
@@ -610,7 +604,7 @@ pub fn solve(
     reactions: Vec<GroundReaction>,
     opts: &DynamicsOptions,
 ) -> Result<Dynamics, DynamicsError> {
-    let source = source_name(trial);
+    let source = trial.source_name();
     let n = trial.n_frames();
     check_mass(trial, opts)?;
     let m_body = opts.body_mass_kg;

@@ -1,4 +1,6 @@
-//! Step 3: anatomical frames, a stage after [`fit`](super::fit()).
+//! Step 3: anatomical frames, a stage after [`fit`](super::fit()): from a [`Fit`]
+//! ([`anatomical_kinematics`]) or from link poses and joint vectors alone
+//! ([`kinematics_from_links`]).
 //!
 //! Each segment with an anatomical frame in the model ([`AnatomicalFrameDef`]) gets a constant
 //! transform from its link frame (the tentative frame's axes `A'`, at the origin of Eq. 4–5) to
@@ -18,12 +20,14 @@
 use nalgebra::{Matrix3, Vector3};
 
 use super::angles::{relative_angles, JointAngles};
+use super::chain::{joint_centres, ChainJoint};
 use super::euler::Sequence;
 use super::fit::Fit;
-use super::frames::{PointIdx, Pose, SegmentFrames};
+use super::frames::{Pose, SegmentFrames};
+use super::points::PointIdx;
 use super::regression::{hip_centre_from_points, pelvis_frame};
 use linkfit_data::model::{
-    AnatomicalFrameDef, AnatomicalPoint, Axis, AxisDef, Model, Point, RegressionMethod, Side,
+    AnatomicalFrameDef, Axis, AxisDef, HipRegression, Model, Point, RegressionMethod, Side,
 };
 use linkfit_data::trial::Trial;
 
@@ -79,6 +83,21 @@ pub enum AnatomyError {
         /// Why (a marker absent from the trial, never present with the frame).
         why: String,
     },
+    /// A marker or landmark of an anatomical frame, or of a regression, is not in the trial: a
+    /// landmark worn only in a static trial is reconstructed from a static calibration
+    /// ([`super::calibration`]).
+    #[error("{source_name}: segment {segment}: {point} is never available: marker {marker} is not in the trial; a landmark worn only in a static trial is reconstructed from a static calibration")]
+    MarkerAbsent {
+        /// The trial's source.
+        source_name: String,
+        /// The segment.
+        segment: String,
+        /// The point's role and the point as written in the model: `origin FH`,
+        /// `first axis (from) mid(LE, ME)`, `joint hip regression r_asis r-ASIS`...
+        point: String,
+        /// The marker absent from the trial.
+        marker: String,
+    },
     /// An anatomical frame definition is degenerate on this trial.
     #[error("{source_name}: segment {segment}: degenerate anatomical frame: {what}")]
     Degenerate {
@@ -98,6 +117,16 @@ pub enum AnatomyError {
         fit_model: String,
         /// The model given.
         model: String,
+    },
+    /// The link poses or joint vectors given do not match the model or the trial.
+    #[error("{source_name}: model {model}: {what}")]
+    LinksMismatch {
+        /// The trial's source.
+        source_name: String,
+        /// The model given.
+        model: String,
+        /// What does not match, with the numbers.
+        what: String,
     },
 }
 
@@ -151,92 +180,115 @@ pub struct Kinematics {
     pub regressions: Vec<RegressionReport>,
 }
 
-fn source_name(trial: &Trial) -> String {
-    if trial.source.is_empty() {
-        "<in-memory trial>".into()
-    } else {
-        trial.source.clone()
-    }
-}
-
 /// Evaluates named points per frame, globally (m).
 struct Points<'a> {
     trial: &'a Trial,
     model: &'a Model,
-    fit: &'a Fit,
+    /// Per segment, its link poses.
+    links: &'a [&'a SegmentFrames],
+    /// Per joint, its joint vectors.
+    joints: &'a [ChainJoint],
     /// Per joint, the regression's centre in the parent's link frame, when used for frames.
     regression_local: Vec<Option<Vector3<f64>>>,
 }
 
+/// Why a named point has no position in a link frame.
+enum Unavailable {
+    /// A marker it is made of is not in the trial.
+    Absent(String),
+    /// Something else, in a sentence.
+    Other(String),
+}
+
 impl Points<'_> {
     /// The point's trajectory (global, m), or why it cannot have one.
-    fn trajectory(&self, p: &AnatomicalPoint) -> Result<Vec<Option<Vector3<f64>>>, String> {
+    fn trajectory(&self, p: &Point) -> Result<Vec<Option<Vector3<f64>>>, Unavailable> {
         match p {
-            AnatomicalPoint::Joint(j) => {
+            Point::Joint(j) => {
                 let ji = self
                     .model
                     .joint_index(j)
-                    .ok_or_else(|| format!("joint {j} is not in the model"))?;
+                    .ok_or_else(|| Unavailable::Other(format!("joint {j} is not in the model")))?;
+                let joint = &self.joints[ji];
+                let parent = self.links[joint.parent];
                 if let Some(r) = self.regression_local[ji] {
-                    let link = &self.fit.segments[self.model.joints[ji].parent].link;
-                    return Ok(link
-                        .poses
-                        .iter()
-                        .map(|p| p.map(|p| p.transform(&r)))
-                        .collect());
+                    return Ok(parent.iter().map(|p| p.map(|p| p.transform(&r))).collect());
                 }
-                Ok(self.fit.joints[ji].centres.clone())
+                Ok(joint_centres(
+                    parent,
+                    self.links[joint.child],
+                    &joint.r_parent,
+                ))
             }
-            AnatomicalPoint::Marker(m) => self.marker_trajectory(&Point::Marker(m.clone())),
-            AnatomicalPoint::Mid(ms) => self.marker_trajectory(&Point::Mid(ms.clone())),
+            Point::Marker(_) | Point::Mid(_) => {
+                let idx = PointIdx::resolve(p, self.trial).map_err(Unavailable::Absent)?;
+                let k = self.trial.markers.n_markers();
+                let raw = self.trial.markers.raw_metres();
+                Ok((0..self.trial.n_frames())
+                    .map(|t| idx.eval(&raw[t * k..(t + 1) * k]).ok())
+                    .collect())
+            }
         }
     }
 
-    fn marker_trajectory(&self, point: &Point) -> Result<Vec<Option<Vector3<f64>>>, String> {
-        let idx = PointIdx::resolve(point, self.trial).map_err(|m| {
-            format!("marker {m} is not in the trial (a landmark worn only in a static trial is reconstructed with --static)")
-        })?;
-        let k = self.trial.markers.n_markers();
-        let raw = self.trial.markers.raw_metres();
-        Ok((0..self.trial.n_frames())
-            .map(|t| idx.eval(&raw[t * k..(t + 1) * k]).ok())
-            .collect())
-    }
-
-    /// The mean of the point in the link frame of segment `s` (m) and the frames used.
-    fn local_mean(&self, s: usize, p: &Point) -> Result<(Vector3<f64>, usize), String> {
-        let ap = match p {
-            Point::Marker(m) => AnatomicalPoint::Marker(m.clone()),
-            Point::Mid(ms) => AnatomicalPoint::Mid(ms.clone()),
-            Point::Joint(j) => AnatomicalPoint::Joint(j.clone()),
-        };
-        self.local_mean_of(s, &ap)
-    }
-
-    fn local_mean_of(
+    /// The mean of point `p` in the link frame of segment `s` (m), or the error naming the
+    /// segment (`segment`, the point's owner in messages), the role and the point.
+    fn local_mean(
         &self,
         s: usize,
-        p: &AnatomicalPoint,
-    ) -> Result<(Vector3<f64>, usize), String> {
-        let traj = self.trajectory(p)?;
-        let link = &self.fit.segments[s].link;
+        p: &Point,
+        segment: &str,
+        role: &str,
+    ) -> Result<Vector3<f64>, AnatomyError> {
+        let (source_name, segment, role, point) = (
+            self.trial.source_name(),
+            segment.to_string(),
+            role.to_string(),
+            p.to_string(),
+        );
+        let traj = match self.trajectory(p) {
+            Ok(t) => t,
+            Err(Unavailable::Absent(marker)) => {
+                return Err(AnatomyError::MarkerAbsent {
+                    source_name,
+                    segment,
+                    point: format!("{role} {point}"),
+                    marker,
+                })
+            }
+            Err(Unavailable::Other(why)) => {
+                return Err(AnatomyError::PointUnavailable {
+                    source_name,
+                    segment,
+                    role,
+                    point,
+                    why,
+                })
+            }
+        };
         let mut sum = Vector3::zeros();
         let mut k = 0usize;
-        for (pose, x) in link.poses.iter().zip(&traj) {
+        for (pose, x) in self.links[s].iter().zip(&traj) {
             if let (Some(pose), Some(x)) = (pose, x) {
                 sum += pose.local(x);
                 k += 1;
             }
         }
         if k == 0 {
-            return Err("never present in a frame where the segment has a pose".into());
+            return Err(AnatomyError::PointUnavailable {
+                source_name,
+                segment,
+                role,
+                point,
+                why: "never present in a frame where the segment has a pose".into(),
+            });
         }
-        Ok((sum / k as f64, k))
+        Ok(sum / k as f64)
     }
 }
 
 /// A named point's mean position in a link frame (m), or the error naming it.
-type LocalPoint<'a> = dyn Fn(&str, &AnatomicalPoint) -> Result<Vector3<f64>, AnatomyError> + 'a;
+type LocalPoint<'a> = dyn Fn(&str, &Point) -> Result<Vector3<f64>, AnatomyError> + 'a;
 
 /// The anatomical frame of a definition from mean local points (m, link frame).
 fn build_frame(
@@ -281,7 +333,7 @@ fn build_frame(
     }
     let e2 = w.normalize();
     let (a1, a2) = (def.first.axis, def.second.axis);
-    let a3 = [Axis::X, Axis::Y, Axis::Z]
+    let a3 = Axis::ALL
         .into_iter()
         .find(|a| *a != a1 && *a != a2)
         .unwrap_or(Axis::X);
@@ -299,107 +351,124 @@ fn build_frame(
 }
 
 /// Step 3: anatomical frames of every segment that has a definition, their poses over the
-/// trial, the joint angles and the hip regressions. `trial` is the one `fit` was made from
-/// (after static calibration added its landmarks, if any).
+/// trial, the joint angles and the hip regressions, from a fit. `trial` is the one `fit` was
+/// made from (after static calibration added its landmarks, if any).
 pub fn anatomical_kinematics(
     trial: &Trial,
     model: &Model,
     fit: &Fit,
     opts: &AnatomyOptions,
 ) -> Result<Kinematics, AnatomyError> {
-    let src = source_name(trial);
     if fit.segments.len() != model.segments.len()
         || fit.joints.len() != model.joints.len()
         || fit.n_frames != trial.n_frames()
     {
         return Err(AnatomyError::FitMismatch {
-            source_name: src,
+            source_name: trial.source_name(),
             fit_model: fit.model.clone(),
             model: model.name.clone(),
         });
     }
+    let links: Vec<&SegmentFrames> = fit.segments.iter().map(|s| &s.link).collect();
+    let joints: Vec<ChainJoint> = fit
+        .joints
+        .iter()
+        .map(|j| ChainJoint {
+            parent: j.parent,
+            child: j.child,
+            r_parent: j.solution.r_parent,
+            r_child: j.solution.r_child,
+        })
+        .collect();
+    kinematics(trial, model, &links, &joints, opts)
+}
+
+/// Step 3 from link poses and joint vectors alone, without a [`Fit`]: `links[s]` are segment
+/// `s`'s link poses over `trial` (global, m; Eq. 4–5, e.g. from
+/// [`super::chain::link_poses_in_place`]) and `joints[j]` the joint vectors `r_un`, `r_ln` (m,
+/// in the parent's and the child's link frames) of the model's joint `j`; a joint centre is
+/// `O_u(t) + A_u(t) r_un` where both links have a pose. The result is what
+/// [`anatomical_kinematics`] gives for a fit with these link poses and joint vectors.
+pub fn kinematics_from_links(
+    trial: &Trial,
+    model: &Model,
+    links: &[SegmentFrames],
+    joints: &[ChainJoint],
+    opts: &AnatomyOptions,
+) -> Result<Kinematics, AnatomyError> {
+    let mismatch = |what: String| AnatomyError::LinksMismatch {
+        source_name: trial.source_name(),
+        model: model.name.clone(),
+        what,
+    };
+    if links.len() != model.segments.len() || joints.len() != model.joints.len() {
+        return Err(mismatch(format!(
+            "{} link pose series and {} joints given for {} segments and {} joints",
+            links.len(),
+            joints.len(),
+            model.segments.len(),
+            model.joints.len()
+        )));
+    }
+    if let Some((s, l)) = links
+        .iter()
+        .enumerate()
+        .find(|(_, l)| l.len() != trial.n_frames())
+    {
+        return Err(mismatch(format!(
+            "segment {} has link poses for {} frames, the trial has {}",
+            model.segments[s].name,
+            l.len(),
+            trial.n_frames()
+        )));
+    }
+    if let Some((g, m)) = joints
+        .iter()
+        .zip(&model.joints)
+        .find(|(g, m)| g.parent != m.parent || g.child != m.child)
+    {
+        return Err(mismatch(format!(
+            "joint {} joins segments {} and {}, the joint vectors given join {} and {}",
+            m.name, m.parent, m.child, g.parent, g.child
+        )));
+    }
+    let links: Vec<&SegmentFrames> = links.iter().collect();
+    kinematics(trial, model, &links, joints, opts)
+}
+
+/// Step 3 on checked inputs (see [`kinematics_from_links`]).
+fn kinematics(
+    trial: &Trial,
+    model: &Model,
+    links: &[&SegmentFrames],
+    joints: &[ChainJoint],
+    opts: &AnatomyOptions,
+) -> Result<Kinematics, AnatomyError> {
     let mut points = Points {
         trial,
         model,
-        fit,
+        links,
+        joints,
         regression_local: vec![None; model.joints.len()],
     };
     // Regressions first: a frame may use their centres.
     let mut regressions = Vec::new();
     for (ji, j) in model.joints.iter().enumerate() {
         let Some(r) = &j.regression else { continue };
-        let pelvis = &model.segments[j.parent].name;
-        let unavailable = |role: &str, p: &Point, why: String| AnatomyError::PointUnavailable {
-            source_name: src.clone(),
-            segment: pelvis.clone(),
-            role: format!("joint {} regression {role}", j.name),
-            point: p.to_string(),
-            why,
-        };
-        let get = |role: &str, p: &Point| {
-            points
-                .local_mean(j.parent, p)
-                .map(|(v, _)| v)
-                .map_err(|why| unavailable(role, p, why))
-        };
-        let ra = get("r_asis", &r.r_asis)?;
-        let la = get("l_asis", &r.l_asis)?;
-        let ps = match &r.psis {
-            Some(p) => get("psis", p)?,
-            None => {
-                return Err(AnatomyError::Degenerate {
-                    source_name: src.clone(),
-                    segment: pelvis.clone(),
-                    what: format!("joint {}: the regression needs a psis point", j.name),
-                })
-            }
-        };
-        let Some((c, pw, pd)) = hip_centre_from_points(r.method, j.side, &ra, &la, &ps) else {
-            return Err(AnatomyError::Degenerate {
-                source_name: src.clone(),
-                segment: pelvis.clone(),
-                what: format!(
-                    "joint {} regression: the ASIS coincide or the PSIS point is on the inter-ASIS line (pelvis frame undefined)",
-                    j.name
-                ),
-            });
-        };
-        debug_assert!(pelvis_frame(&ra, &la, &ps).is_some());
-        let fitted = fit.joints[ji].solution.r_parent;
+        let report = regression_report(&points, ji, r)?;
         if r.use_for_frames {
-            points.regression_local[ji] = Some(c);
+            points.regression_local[ji] = Some(Vector3::from(report.centre_parent_m));
         }
-        regressions.push(RegressionReport {
-            joint: j.name.clone(),
-            method: r.method,
-            side: j.side,
-            pelvic_width_m: pw,
-            pelvic_depth_m: pd,
-            centre_parent_m: [c.x, c.y, c.z],
-            fit_centre_parent_m: [fitted.x, fitted.y, fitted.z],
-            distance_m: (c - fitted).norm(),
-            used_for_frames: r.use_for_frames,
-        });
+        regressions.push(report);
     }
-
     let anatomical = model.has_anatomical_frames() && !opts.tentative;
     let mut segments = Vec::with_capacity(model.segments.len());
-    for (si, (seg, sf)) in model.segments.iter().zip(&fit.segments).enumerate() {
+    for (si, (seg, link)) in model.segments.iter().zip(links).enumerate() {
         let transform = match (&seg.anatomical, anatomical) {
             (Some(def), true) => {
-                let local = |role: &str, p: &AnatomicalPoint| {
-                    points.local_mean_of(si, p).map(|(v, _)| v).map_err(|why| {
-                        AnatomyError::PointUnavailable {
-                            source_name: src.clone(),
-                            segment: seg.name.clone(),
-                            role: role.to_string(),
-                            point: p.to_string(),
-                            why,
-                        }
-                    })
-                };
+                let local = |role: &str, p: &Point| points.local_mean(si, p, &seg.name, role);
                 let degenerate = |what: String| AnatomyError::Degenerate {
-                    source_name: src.clone(),
+                    source_name: trial.source_name(),
                     segment: seg.name.clone(),
                     what,
                 };
@@ -408,21 +477,11 @@ pub fn anatomical_kinematics(
             _ => None,
         };
         let poses = match &transform {
-            None => sf.link.clone(),
-            Some(tr) => SegmentFrames {
-                poses: sf
-                    .link
-                    .poses
-                    .iter()
-                    .map(|p| {
-                        p.map(|p| Pose {
-                            origin: p.transform(&tr.origin),
-                            rotation: p.rotation * tr.rotation,
-                        })
-                    })
-                    .collect(),
-                missing: sf.link.missing.clone(),
-            },
+            None => (*link).clone(),
+            Some(tr) => link.map(|p| Pose {
+                origin: p.transform(&tr.origin),
+                rotation: p.rotation * tr.rotation,
+            }),
         };
         segments.push(AnatomicalSegment {
             name: seg.name.clone(),
@@ -454,5 +513,59 @@ pub fn anatomical_kinematics(
         segments,
         joints,
         regressions,
+    })
+}
+
+/// The hip-centre regression `r` of joint `ji` over its parent's (the pelvis') mean points, and
+/// how far Step 2's centre lies from it.
+fn regression_report(
+    points: &Points<'_>,
+    ji: usize,
+    r: &HipRegression,
+) -> Result<RegressionReport, AnatomyError> {
+    let j = &points.model.joints[ji];
+    let pelvis = &points.model.segments[j.parent].name;
+    let degenerate = |what: String| AnatomyError::Degenerate {
+        source_name: points.trial.source_name(),
+        segment: pelvis.clone(),
+        what,
+    };
+    let get = |role: &str, p: &Point| {
+        points.local_mean(
+            j.parent,
+            p,
+            pelvis,
+            &format!("joint {} regression {role}", j.name),
+        )
+    };
+    let ra = get("r_asis", &r.r_asis)?;
+    let la = get("l_asis", &r.l_asis)?;
+    let ps = match &r.psis {
+        Some(p) => get("psis", p)?,
+        None => {
+            return Err(degenerate(format!(
+                "joint {}: the regression needs a psis point",
+                j.name
+            )))
+        }
+    };
+    let Some((c, pw, pd)) = hip_centre_from_points(r.method, j.side, &ra, &la, &ps) else {
+        return Err(degenerate(format!(
+            "joint {} regression: the ASIS coincide or the PSIS point is on the inter-ASIS line (pelvis frame undefined)",
+            j.name
+        )));
+    };
+    debug_assert!(pelvis_frame(&ra, &la, &ps).is_some());
+    let fitted = points.joints[ji].r_parent;
+    Ok(RegressionReport {
+        joint: j.name.clone(),
+        method: r.method,
+        side: j.side,
+        pelvic_width_m: pw,
+        pelvic_depth_m: pd,
+        centre_parent_m: [c.x, c.y, c.z],
+        fit_centre_parent_m: [fitted.x, fitted.y, fitted.z],
+        distance_m: (c - fitted).norm(),
+        used_for_frames: r.use_for_frames,
     })
 }

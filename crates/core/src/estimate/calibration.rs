@@ -143,7 +143,7 @@ impl std::fmt::Display for ClusterMismatch {
             change_mm,
             tolerance_mm,
         } = self;
-        write!(f, "{source_name}: segment {segment}: the cluster does not match the static trial {static_source}: marker {marker} is {distance_mm:.1} mm from {other} here but {static_mm:.1} mm in the static trial ({change_mm:+.1} mm, tolerance {tolerance_mm:.1} mm); check the labels, use the static trial of this session, or allow more with --cluster-tolerance-mm")
+        write!(f, "{source_name}: segment {segment}: the cluster does not match the static trial {static_source}: marker {marker} is {distance_mm:.1} mm from {other} here but {static_mm:.1} mm in the static trial ({change_mm:+.1} mm, tolerance {tolerance_mm:.1} mm); check the labels, use the static trial of this session, or allow a larger cluster tolerance")
     }
 }
 
@@ -200,21 +200,13 @@ pub struct Reconstruction {
     pub measured: Vec<String>,
 }
 
-fn name_of(trial: &Trial) -> String {
-    if trial.source.is_empty() {
-        "<in-memory trial>".into()
-    } else {
-        trial.source.clone()
-    }
-}
-
 /// Calibrates every segment of `model` that has landmarks on the static trial (labels already
 /// the model's names).
 pub fn calibrate(
     static_trial: &Trial,
     model: &Model,
 ) -> Result<StaticCalibration, CalibrationError> {
-    let src = name_of(static_trial);
+    let src = static_trial.source_name();
     let mut segments = Vec::new();
     for seg in model.segments.iter().filter(|s| !s.landmarks.is_empty()) {
         let mut idx = Vec::new();
@@ -295,7 +287,7 @@ impl StaticCalibration {
                 return Err(CalibrationError::BadTolerance { what, value_m: v });
             }
         }
-        let src = name_of(trial);
+        let src = trial.source_name();
         let mut report = Reconstruction::default();
         let n = trial.n_frames();
         for cal in &self.segments {

@@ -32,7 +32,7 @@ use rayon::prelude::*;
 use super::error::SkinError;
 use super::frame::{constant_rotation, FrameDef, LocalFrame, LocalFrameKind};
 use super::sensitivity::{linearised_sensitivity, Angles, Axis, Measure, FD_STEP_M};
-use crate::estimate::frames::triangle_shape;
+use crate::estimate::frames::{triangle_shape, MeanSides};
 use linkfit_data::model::{Model, Point};
 use linkfit_data::trial::Trial;
 
@@ -141,7 +141,6 @@ pub fn rank_segment(
     let segment = &model.segments[seg];
     let reference: Vec<Option<Matrix3<f64>>> = model_def
         .poses(trial)
-        .poses
         .iter()
         .map(|p| p.map(|p| local.posture(&p.rotation)))
         .collect();
@@ -200,7 +199,6 @@ pub fn rank_segment(
         } else {
             let own: Vec<Option<Matrix3<f64>>> = def
                 .poses(trial)
-                .poses
                 .iter()
                 .map(|p| p.map(|p| p.rotation))
                 .collect();
@@ -310,21 +308,16 @@ fn fragile(trial: &Trial, def: &FrameDef, threshold_m: f64) -> Option<String> {
         return None;
     }
     let n = trial.markers.n_markers().max(1);
-    let (mut sa, mut sb, mut sc, mut k) = (0.0, 0.0, 0.0, 0usize);
+    let mut sides = MeanSides::default();
     for f in trial.markers.raw_metres().chunks_exact(n) {
-        let Some([p1, p2, p3]) = def.triad_points(f) else {
-            continue;
-        };
-        sa += (p2 - p3).norm();
-        sb += (p1 - p3).norm();
-        sc += (p1 - p2).norm();
-        k += 1;
+        if let Some([p1, p2, p3]) = def.triad_points(f) {
+            sides.add(&p1, &p2, &p3);
+        }
     }
-    if k == 0 {
+    let Some([a, b, c]) = sides.mean() else {
         return Some("its markers are never present together".into());
-    }
-    let k = k as f64;
-    match triangle_shape(sa / k, sb / k, sc / k) {
+    };
+    match triangle_shape(a, b, c) {
         None => Some("its mean triangle is degenerate".into()),
         Some(s) if s.incenter_centroid_m < threshold_m => Some(format!(
             "fragile: incenter {:.1} mm from the centroid (near equilateral)",

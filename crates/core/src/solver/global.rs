@@ -24,12 +24,14 @@ use super::so3;
 use super::solve::{
     fixed_links_at, solve_frames, FrameReport, FrameStatus, Observations, SolverOptions,
 };
-use crate::estimate::fit::{compute_vmarkers, Fit, JointFit, SegmentFit, Warning};
-use crate::estimate::frames::{
-    kabsch, ClusterReference, MissingReason, PointIdx, Pose, SegmentFrames,
-};
+use crate::estimate::fit::{Fit, JointFit, SegmentFit};
+use crate::estimate::frames::{kabsch, ClusterReference, MissingReason, Pose, SegmentFrames};
+use crate::estimate::points::PointIdx;
 use crate::estimate::rotation::nearest_rotation;
-use crate::estimate::vmarkers::{vmarker, ErrorStats};
+use crate::estimate::stats::ErrorStats;
+use crate::estimate::vmarkers::compute_vmarkers;
+use crate::estimate::vmarkers::vmarker;
+use crate::estimate::warning::Warning;
 use linkfit_data::model::{AxisSource, Model, Point};
 use linkfit_data::trial::Trial;
 
@@ -246,7 +248,7 @@ fn mean_direction(
     let mut k = 0usize;
     for (t, pose) in link.poses.iter().enumerate() {
         let f = &raw[t * n..(t + 1) * n];
-        if let (Some(p), Ok(x), Ok(y)) = (pose, a.eval(f), b.eval(f)) {
+        if let (Ok(p), Ok(x), Ok(y)) = (pose, a.eval(f), b.eval(f)) {
             sum += p.rotation.tr_mul(&(y - x));
             k += 1;
         }
@@ -311,7 +313,7 @@ pub fn solve_global_with(
             .poses
             .iter()
             .zip(&chain_fit.segments[c].link.poses)
-            .filter_map(|(u, l)| Some(u.as_ref()?.rotation.tr_mul(&l.as_ref()?.rotation)))
+            .filter_map(|(u, l)| Some(u.as_ref().ok()?.rotation.tr_mul(&l.as_ref().ok()?.rotation)))
             .collect()
     };
     let mut links = Vec::with_capacity(ns);
@@ -586,16 +588,8 @@ pub fn solve_global_with(
         stride: trial.markers.n_markers(),
         columns: &columns,
     };
-    let cold = |t: usize, l: usize| -> Option<Pose> {
-        chain_fit
-            .segments
-            .get(l)?
-            .link
-            .poses
-            .get(t)
-            .copied()
-            .flatten()
-    };
+    let cold =
+        |t: usize, l: usize| -> Option<Pose> { chain_fit.segments.get(l)?.link.pose(t).copied() };
     let solution = solve_frames(&chain, &obs, Some(&cold), &reference, &opts.solver);
 
     for (s, poses) in solution.links.iter().enumerate() {
@@ -647,8 +641,8 @@ pub fn solve_global_with(
             solution: j.solution.clone(),
             centres: (0..nf)
                 .map(|t| {
-                    let u = segments[j.parent].link.poses[t];
-                    let l = segments[j.child].link.poses[t];
+                    let u = segments[j.parent].link.pose(t);
+                    let l = segments[j.child].link.pose(t);
                     match (u, l) {
                         (Some(u), _) => Some(u.transform(&j.solution.r_parent)),
                         (None, Some(l)) => Some(l.transform(&j.solution.r_child)),
@@ -665,10 +659,11 @@ pub fn solve_global_with(
         .cloned()
         .collect();
     for s in &segments {
-        if !s.link.missing.is_empty() {
+        let missing = s.link.missing().count();
+        if missing > 0 {
             warnings.push(Warning::FramesMissing {
                 segment: s.name.clone(),
-                frames: s.link.missing.len(),
+                frames: missing,
                 of: nf,
             });
         }
@@ -758,17 +753,7 @@ fn static_shape(st: &Trial, markers: &mut [ChainMarker]) -> bool {
 
 /// Per-frame results as the fit's [`SegmentFrames`].
 fn segment_frames(poses: &[Result<Pose, MissingReason>]) -> SegmentFrames {
-    let mut missing = Vec::new();
-    let poses = poses
-        .iter()
-        .enumerate()
-        .map(|(t, p)| match p {
-            Ok(p) => Some(*p),
-            Err(r) => {
-                missing.push((t, *r));
-                None
-            }
-        })
-        .collect();
-    SegmentFrames { poses, missing }
+    SegmentFrames {
+        poses: poses.to_vec(),
+    }
 }

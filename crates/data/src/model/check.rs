@@ -1,12 +1,10 @@
 //! Checking models: the structure of a model file (a tree, markers where they belong, joints
-//! that match the tree), and the conditioning of each triad on a trial's markers.
+//! that match the tree, points that name what their segment has).
 //!
-//! The structural check runs when a model is loaded ([`crate::model::file::from_toml_str`]); its
-//! errors name the file, the line, and the segment, joint or marker. The conditioning check
-//! ([`triad_conditions`]) needs marker positions and runs on a trial: a triad whose triangle is
-//! nearly equilateral (incenter close to centroid, so that the tentative x' axis is the direction
-//! between two points millimetres apart) or nearly flat (normal z' ill-defined) turns marker noise
-//! into large posture errors, and the check says so with numbers.
+//! The check runs when a model is loaded ([`crate::model::file::from_toml_str`]); its errors
+//! name the file, the line, and the segment, joint or marker. How well each triad is
+//! conditioned needs marker positions, so it runs on a trial, in the estimation core
+//! (`linkfit_core::estimate::triad_conditions`).
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -14,84 +12,167 @@ use std::path::Path;
 use toml::Spanned;
 
 use super::file::{
-    line_col, parse_anatomical_point, parse_point, parse_triad_point, valid_marker_name,
-    AnatomicalFile, AxisFile, JointFile, ModelFile,
+    line_col, parse_point, parse_point_or_joint, valid_marker_name, AnatomicalFile, AxisFile,
+    JointFile, ModelFile, RegressionFile, SegmentFile,
 };
 use super::{
-    AnatomicalFrameDef, AnatomicalPoint, Axis, AxisDef, AxisSource, FrameMethod, HipRegression,
-    Joint, JointKind, JointType, Model, ModelError, Point, RegressionMethod, Segment, Side,
+    AnatomicalFrameDef, Axis, AxisDef, AxisSource, FrameMethod, HipRegression, Joint, JointKind,
+    JointType, Model, ModelError, Point, RegressionMethod, Segment, Side,
 };
 
-/// Builds a [`Model`] from a parsed file, checking everything (see [`crate::model::file`]).
-pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model, ModelError> {
-    let model_name = file.name.get_ref().trim().to_string();
-    let err = |span: Option<std::ops::Range<usize>>, msg: String| ModelError::InvalidFile {
-        path: origin.to_path_buf(),
-        model: model_name.clone(),
-        line: span.map(|s| line_col(text, s.start).0),
-        msg,
-    };
-    let line_of = |span: std::ops::Range<usize>| line_col(text, span.start).0;
+/// Where a model file's errors point: its path, its text (for line numbers) and the model's
+/// name.
+struct Source<'a> {
+    origin: &'a Path,
+    text: &'a str,
+    model: String,
+}
 
-    if model_name.is_empty() {
-        return Err(err(
-            Some(file.name.span()),
-            "the model's name is empty".into(),
-        ));
+type Span = std::ops::Range<usize>;
+
+impl Source<'_> {
+    /// The error `msg` at `span` (its line) of the file.
+    fn err(&self, span: Option<Span>, msg: String) -> ModelError {
+        ModelError::InvalidFile {
+            path: self.origin.to_path_buf(),
+            model: self.model.clone(),
+            line: span.map(|s| self.line_of(s)),
+            msg,
+        }
+    }
+
+    /// The 1-based line of `span`'s start.
+    fn line_of(&self, span: Span) -> usize {
+        line_col(self.text, span.start).0
+    }
+}
+
+/// Builds a [`Model`] from a parsed file, checking everything (see [`crate::model::file`]):
+/// names, markers and landmarks, frames, the tree, the joints, then the points that need the
+/// final joints (a triad's `joint(NAME)`, anatomical frames).
+pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model, ModelError> {
+    let src = Source {
+        origin,
+        text,
+        model: file.name.get_ref().trim().to_string(),
+    };
+    if src.model.is_empty() {
+        return Err(src.err(Some(file.name.span()), "the model's name is empty".into()));
     }
     if file.segments.is_empty() {
-        return Err(err(None, "no segments (add [[segment]] tables)".into()));
+        return Err(src.err(None, "no segments (add [[segment]] tables)".into()));
     }
+    let index = segment_index(file, &src)?;
+    let marker_home = marker_homes(file, &src)?;
+    let point_home = landmark_homes(file, &marker_home, &src)?;
+    let frames = frame_methods(file, &marker_home, &src)?;
+    let parent = parents(file, &index, &src)?;
+    let file_joints = joints_of_file(file, &index, &parent, &point_home, &src)?;
+    let weights = marker_weights(file, &src)?;
+    let order = parents_first(&parent);
+    let (mut segments, joints) =
+        assemble(file, &order, &parent, frames, weights, &file_joints, &src)?;
+    check_triad_joints(file, &order, &segments, &joints, &src)?;
+    for (new, &old) in order.iter().enumerate() {
+        let s = &file.segments[old];
+        let Some(a) = &s.anatomical else { continue };
+        let def = anatomical_frame(a.get_ref(), new, &segments, &joints).map_err(|m| {
+            src.err(
+                Some(a.span()),
+                format!("segment {}: anatomical frame: {m}", s.name.get_ref()),
+            )
+        })?;
+        segments[new].anatomical = Some(def);
+    }
+    // Inertial parameters, over the segment's points as anatomical frames are.
+    for (new, &old) in order.iter().enumerate() {
+        let s = &file.segments[old];
+        let Some(i) = &s.inertia else { continue };
+        let seg = s.name.get_ref();
+        let part = joints
+            .iter()
+            .find(|j| j.child == new)
+            .and_then(|j| j.kind)
+            .map(|k| match k {
+                JointKind::Hip => super::BsipPart::Thigh,
+                JointKind::Knee => super::BsipPart::Shank,
+                JointKind::Ankle => super::BsipPart::Foot,
+            });
+        let point = |what: &str, text: &str| segment_point(what, text, new, &segments, &joints);
+        let def = super::inertia::check(i.get_ref(), part, &point)
+            .map_err(|m| src.err(Some(i.span()), format!("segment {seg}: inertia: {m}")))?;
+        segments[new].inertia = Some(def);
+    }
+    Ok(Model {
+        name: src.model.clone(),
+        description: file.description.trim().to_string(),
+        segments,
+        joints,
+    })
+}
 
-    // Segment names.
+/// Segment names: valid and unique. Their index in the file, by name.
+fn segment_index<'f>(
+    file: &'f ModelFile,
+    src: &Source,
+) -> Result<HashMap<&'f str, usize>, ModelError> {
     let mut index: HashMap<&str, usize> = HashMap::new();
     for (i, s) in file.segments.iter().enumerate() {
         let name = s.name.get_ref().as_str();
         if !valid_marker_name(name) {
-            return Err(err(
+            return Err(src.err(
                 Some(s.name.span()),
                 format!("segment name {name:?} is empty, has surrounding spaces, or contains `(`, `)` or `,`"),
             ));
         }
         if let Some(&j) = index.get(name) {
-            return Err(err(
+            return Err(src.err(
                 Some(s.name.span()),
                 format!(
                     "segment {name:?} is defined twice (lines {} and {})",
-                    line_of(file.segments[j].name.span()),
-                    line_of(s.name.span())
+                    src.line_of(file.segments[j].name.span()),
+                    src.line_of(s.name.span())
                 ),
             ));
         }
         index.insert(name, i);
     }
-    let all_segments = || {
-        file.segments
-            .iter()
-            .map(|s| s.name.get_ref().as_str())
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
+    Ok(index)
+}
 
-    // Markers: valid, unique within the segment, on one segment only.
+/// The file's segment names, comma separated, for messages.
+fn all_segments(file: &ModelFile) -> String {
+    file.segments
+        .iter()
+        .map(|s| s.name.get_ref().as_str())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Markers: valid, unique within the segment, on one segment only. The segment (file index) of
+/// every marker, by name.
+fn marker_homes<'f>(
+    file: &'f ModelFile,
+    src: &Source,
+) -> Result<HashMap<&'f str, usize>, ModelError> {
     let mut marker_home: HashMap<&str, usize> = HashMap::new();
     for (i, s) in file.segments.iter().enumerate() {
         let seg = s.name.get_ref();
         for (k, m) in s.markers.get_ref().iter().enumerate() {
             if !valid_marker_name(m) {
-                return Err(err(
+                return Err(src.err(
                     Some(s.markers.span()),
                     format!("segment {seg}: marker name {m:?} is empty, has surrounding spaces, or contains `(`, `)` or `,`"),
                 ));
             }
             if s.markers.get_ref()[..k].contains(m) {
-                return Err(err(
+                return Err(src.err(
                     Some(s.markers.span()),
                     format!("segment {seg}: marker {m:?} is listed twice"),
                 ));
             }
             if let Some(&j) = marker_home.get(m.as_str()) {
-                return Err(err(
+                return Err(src.err(
                     Some(s.markers.span()),
                     format!(
                         "marker {m:?} is on two segments, {} and {seg} (a marker moves with one segment only)",
@@ -102,21 +183,29 @@ pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model
             marker_home.insert(m, i);
         }
     }
+    Ok(marker_home)
+}
 
-    // Landmarks: valid, unique, on one segment only, never also a marker.
-    let mut point_home: HashMap<&str, usize> = marker_home.clone();
+/// Landmarks: valid, unique, on one segment only, never also a marker. The segment (file index)
+/// of every marker and landmark, by name.
+fn landmark_homes<'f>(
+    file: &'f ModelFile,
+    marker_home: &HashMap<&'f str, usize>,
+    src: &Source,
+) -> Result<HashMap<&'f str, usize>, ModelError> {
+    let mut point_home = marker_home.clone();
     for (i, s) in file.segments.iter().enumerate() {
         let seg = s.name.get_ref();
         let Some(lm) = &s.landmarks else { continue };
         for m in lm.get_ref() {
             if !valid_marker_name(m) {
-                return Err(err(
+                return Err(src.err(
                     Some(lm.span()),
                     format!("segment {seg}: landmark name {m:?} is empty, has surrounding spaces, or contains `(`, `)` or `,`"),
                 ));
             }
             if let Some(&j) = point_home.get(m.as_str()) {
-                return Err(err(
+                return Err(src.err(
                     Some(lm.span()),
                     format!(
                         "segment {seg}: landmark {m:?} is already a marker or landmark of segment {} (a name is one point)",
@@ -127,89 +216,101 @@ pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model
             point_home.insert(m, i);
         }
     }
+    Ok(point_home)
+}
 
-    // Frames.
+/// Every segment's Step-1 method (file order): a cluster of three or more markers, or a triad of
+/// three different points over the segment's own markers.
+fn frame_methods(
+    file: &ModelFile,
+    marker_home: &HashMap<&str, usize>,
+    src: &Source,
+) -> Result<Vec<FrameMethod>, ModelError> {
     let mut frames = Vec::with_capacity(file.segments.len());
     for s in &file.segments {
         let seg = s.name.get_ref();
         let markers = s.markers.get_ref();
         let frame = parse_frame(s.frame.get_ref())
-            .map_err(|m| err(Some(s.frame.span()), format!("segment {seg}: {m}")))?;
+            .map_err(|m| src.err(Some(s.frame.span()), format!("segment {seg}: {m}")))?;
         match &frame {
-            FrameMethod::Cluster => {
-                if markers.len() < 3 {
-                    return Err(err(
-                        Some(s.markers.span()),
-                        format!(
-                            "segment {seg}: a cluster frame needs at least three markers, it has {}",
-                            markers.len()
-                        ),
-                    ));
-                }
+            FrameMethod::Cluster if markers.len() < 3 => {
+                return Err(src.err(
+                    Some(s.markers.span()),
+                    format!(
+                        "segment {seg}: a cluster frame needs at least three markers, it has {}",
+                        markers.len()
+                    ),
+                ));
             }
-            FrameMethod::Triad(points) => {
-                for p in points {
-                    for m in p.markers() {
-                        if !markers.iter().any(|x| x == m) {
-                            let elsewhere = marker_home
-                                .get(m)
-                                .map(|&j| {
-                                    format!(
-                                        " (it is on segment {})",
-                                        file.segments[j].name.get_ref()
-                                    )
-                                })
-                                .unwrap_or_default();
-                            return Err(err(
-                                Some(s.frame.span()),
-                                format!(
-                                    "segment {seg}: triad point {p} names {m:?}, which is not a marker of {seg}{elsewhere}; its markers: {}",
-                                    markers.join(", ")
-                                ),
-                            ));
-                        }
-                    }
-                }
-                for a in 0..3 {
-                    for b in a + 1..3 {
-                        if same_point(&points[a], &points[b]) {
-                            return Err(err(
-                                Some(s.frame.span()),
-                                format!(
-                                    "segment {seg}: triad points {} and {} are the same point; a triad needs three different points",
-                                    points[a], points[b]
-                                ),
-                            ));
-                        }
-                    }
-                }
-            }
+            FrameMethod::Cluster => {}
+            FrameMethod::Triad(points) => check_triad(file, s, points, marker_home)
+                .map_err(|m| src.err(Some(s.frame.span()), format!("segment {seg}: {m}")))?,
         }
         frames.push(frame);
     }
+    Ok(frames)
+}
 
-    // Parents: known, one root, no cycle.
-    let mut parent: Vec<Option<usize>> = Vec::with_capacity(file.segments.len());
-    for s in &file.segments {
-        let seg = s.name.get_ref();
-        match &s.parent {
-            None => parent.push(None),
-            Some(p) => {
-                let pn = p.get_ref().as_str();
-                match index.get(pn) {
-                    Some(&j) => parent.push(Some(j)),
-                    None => {
-                        return Err(err(
-                            Some(p.span()),
-                            format!(
-                                "segment {seg}: parent {pn:?} is not a segment of the model (segments: {})",
-                                all_segments()
-                            ),
-                        ))
-                    }
-                }
+/// A triad's points: made of the segment's own markers, and three different points.
+fn check_triad(
+    file: &ModelFile,
+    s: &SegmentFile,
+    points: &[Point; 3],
+    marker_home: &HashMap<&str, usize>,
+) -> Result<(), String> {
+    let seg = s.name.get_ref();
+    let markers = s.markers.get_ref();
+    for p in points {
+        for m in p.markers() {
+            if !markers.iter().any(|x| x == m) {
+                let elsewhere = marker_home
+                    .get(m)
+                    .map(|&j| format!(" (it is on segment {})", file.segments[j].name.get_ref()))
+                    .unwrap_or_default();
+                return Err(format!(
+                    "triad point {p} names {m:?}, which is not a marker of {seg}{elsewhere}; its markers: {}",
+                    markers.join(", ")
+                ));
             }
         }
+    }
+    for a in 0..3 {
+        for b in a + 1..3 {
+            if same_point(&points[a], &points[b]) {
+                return Err(format!(
+                    "triad points {} and {} are the same point; a triad needs three different points",
+                    points[a], points[b]
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Parents: known, no cycle, one root. Every segment's parent (file indices).
+fn parents(
+    file: &ModelFile,
+    index: &HashMap<&str, usize>,
+    src: &Source,
+) -> Result<Vec<Option<usize>>, ModelError> {
+    let mut parent: Vec<Option<usize>> = Vec::with_capacity(file.segments.len());
+    for s in &file.segments {
+        let Some(p) = &s.parent else {
+            parent.push(None);
+            continue;
+        };
+        let pn = p.get_ref().as_str();
+        let Some(&j) = index.get(pn) else {
+            return Err(src.err(
+                Some(p.span()),
+                format!(
+                    "segment {}: parent {pn:?} is not a segment of the model (segments: {})",
+                    s.name.get_ref(),
+                    all_segments(file)
+                ),
+            ));
+        };
+        parent.push(Some(j));
     }
     for (i, s) in file.segments.iter().enumerate() {
         if let Some(cycle) = cycle_from(i, &parent) {
@@ -217,7 +318,7 @@ pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model
                 .iter()
                 .map(|&k| file.segments[k].name.get_ref().as_str())
                 .collect();
-            return Err(err(
+            return Err(src.err(
                 s.parent.as_ref().map(|p| p.span()),
                 format!(
                     "the segments' parents make a cycle: {} (each segment's parent is the next)",
@@ -233,7 +334,7 @@ pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model
             .iter()
             .map(|&k| file.segments[k].name.get_ref().as_str())
             .collect();
-        return Err(err(
+        return Err(src.err(
             Some(file.segments[roots[1]].name.span()),
             format!(
                 "{} segments have no parent ({}); a model is one tree with exactly one root",
@@ -242,39 +343,63 @@ pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model
             ),
         ));
     }
+    Ok(parent)
+}
 
-    // Joints.
-    let mut joint_of_child: Vec<Option<usize>> = vec![None; file.segments.len()];
-    let mut joint_names: HashMap<&str, usize> = HashMap::new();
-    let mut priors: Vec<Option<Point>> = Vec::with_capacity(file.joints.len());
-    let mut extras: Vec<JointExtras> = Vec::with_capacity(file.joints.len());
+/// The `[[joint]]` tables, checked against the tree (file indices).
+struct FileJoints<'f> {
+    /// Per segment, the table that joins it to its parent.
+    of_child: Vec<Option<usize>>,
+    /// The tables' names.
+    names: HashMap<&'f str, usize>,
+    /// Per table, its prior.
+    priors: Vec<Option<Point>>,
+    /// Per table, its kind, side and regression.
+    extras: Vec<JointExtras>,
+}
+
+/// Joint tables: named uniquely, joining a segment to its parent, one per segment, with a
+/// prior over the joint's segments and valid extras.
+fn joints_of_file<'f>(
+    file: &'f ModelFile,
+    index: &HashMap<&str, usize>,
+    parent: &[Option<usize>],
+    point_home: &HashMap<&str, usize>,
+    src: &Source,
+) -> Result<FileJoints<'f>, ModelError> {
+    let mut out = FileJoints {
+        of_child: vec![None; file.segments.len()],
+        names: HashMap::new(),
+        priors: Vec::with_capacity(file.joints.len()),
+        extras: Vec::with_capacity(file.joints.len()),
+    };
     for (k, j) in file.joints.iter().enumerate() {
         let name = j.name.get_ref().as_str();
         if name.trim().is_empty() || name.trim() != name {
-            return Err(err(
+            return Err(src.err(
                 Some(j.name.span()),
                 format!("joint name {name:?} is empty or has surrounding spaces"),
             ));
         }
-        if let Some(&o) = joint_names.get(name) {
-            return Err(err(
+        if let Some(&o) = out.names.get(name) {
+            return Err(src.err(
                 Some(j.name.span()),
                 format!(
                     "joint {name:?} is defined twice (lines {} and {})",
-                    line_of(file.joints[o].name.span()),
-                    line_of(j.name.span())
+                    src.line_of(file.joints[o].name.span()),
+                    src.line_of(j.name.span())
                 ),
             ));
         }
-        joint_names.insert(name, k);
+        out.names.insert(name, k);
         let seg_idx = |f: &Spanned<String>, role: &str| -> Result<usize, ModelError> {
             index.get(f.get_ref().as_str()).copied().ok_or_else(|| {
-                err(
+                src.err(
                     Some(f.span()),
                     format!(
                         "joint {name}: {role} {:?} is not a segment of the model (segments: {})",
                         f.get_ref(),
-                        all_segments()
+                        all_segments(file)
                     ),
                 )
             })
@@ -284,13 +409,13 @@ pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model
         let (pn, cn) = (j.parent.get_ref(), j.child.get_ref());
         match parent[c] {
             None => {
-                return Err(err(
+                return Err(src.err(
                     Some(j.child.span()),
                     format!("joint {name}: child {cn} is the root segment, which has no parent to join"),
                 ))
             }
             Some(tp) if tp != p => {
-                return Err(err(
+                return Err(src.err(
                     Some(j.parent.span()),
                     format!(
                         "joint {name}: segment {cn}'s parent is {}, not {pn}; a joint joins a segment to its parent",
@@ -300,8 +425,8 @@ pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model
             }
             Some(_) => {}
         }
-        if let Some(o) = joint_of_child[c] {
-            return Err(err(
+        if let Some(o) = out.of_child[c] {
+            return Err(src.err(
                 Some(j.name.span()),
                 format!(
                     "joints {} and {name} both join {cn} to {pn}; a segment has one joint to its parent",
@@ -309,43 +434,75 @@ pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model
                 ),
             ));
         }
-        joint_of_child[c] = Some(k);
-        let prior = match &j.prior {
-            None => None,
-            Some(ps) => {
-                let pt = parse_point(ps.get_ref())
-                    .map_err(|m| err(Some(ps.span()), format!("joint {name}: prior: {m}")))?;
-                for m in pt.markers() {
-                    match point_home.get(m) {
-                        Some(&h) if h == p || h == c => {}
-                        Some(&h) => {
-                            return Err(err(
-                                Some(ps.span()),
-                                format!(
-                                    "joint {name}: prior {pt} names marker {m:?} of segment {}; a prior is made of markers of the joint's segments ({pn}, {cn})",
-                                    file.segments[h].name.get_ref()
-                                ),
-                            ))
-                        }
-                        None => {
-                            return Err(err(
-                                Some(ps.span()),
-                                format!("joint {name}: prior {pt} names {m:?}, which is no marker of the model"),
-                            ))
-                        }
-                    }
-                }
-                Some(pt)
-            }
-        };
-        priors.push(prior);
-        extras.push(
-            joint_extras(j, p, c, &point_home, file)
-                .map_err(|(span, m)| err(span, format!("joint {name}: {m}")))?,
+        out.of_child[c] = Some(k);
+        out.priors
+            .push(joint_prior(j, p, c, point_home, file).map_err(|(span, m)| src.err(span, m))?);
+        out.extras.push(
+            joint_extras(j, p, c, point_home, file)
+                .map_err(|(span, m)| src.err(span, format!("joint {name}: {m}")))?,
         );
     }
+    Ok(out)
+}
 
-    // Marker weights of the global solver: markers of the segment, positive numbers.
+/// A joint's prior: a point over markers of the joint's two segments (`p`, `c`: file indices).
+fn joint_prior(
+    j: &JointFile,
+    p: usize,
+    c: usize,
+    point_home: &HashMap<&str, usize>,
+    file: &ModelFile,
+) -> Result<Option<Point>, SpannedMsg> {
+    let Some(ps) = &j.prior else {
+        return Ok(None);
+    };
+    let name = j.name.get_ref();
+    let (pn, cn) = (j.parent.get_ref(), j.child.get_ref());
+    let span = Some(ps.span());
+    let pt = parse_point(ps.get_ref())
+        .map_err(|m| (span.clone(), format!("joint {name}: prior: {m}")))?;
+    for m in pt.markers() {
+        match point_home.get(m) {
+            Some(&h) if h == p || h == c => {}
+            Some(&h) => {
+                return Err((
+                    span,
+                    format!(
+                        "joint {name}: prior {pt} names marker {m:?} of segment {}; a prior is made of markers of the joint's segments ({pn}, {cn})",
+                        file.segments[h].name.get_ref()
+                    ),
+                ))
+            }
+            None => {
+                return Err((
+                    span,
+                    format!("joint {name}: prior {pt} names {m:?}, which is no marker of the model"),
+                ))
+            }
+        }
+    }
+    Ok(Some(pt))
+}
+
+/// The segments' order in the model: parents first, file order among siblings (file indices).
+fn parents_first(parent: &[Option<usize>]) -> Vec<usize> {
+    let n = parent.len();
+    let mut order: Vec<usize> = Vec::with_capacity(n);
+    let mut placed = vec![false; n];
+    while order.len() < n {
+        for i in 0..n {
+            if !placed[i] && parent[i].is_none_or(|p| placed[p]) {
+                placed[i] = true;
+                order.push(i);
+            }
+        }
+    }
+    order
+}
+
+/// Marker weights of the global solver, per segment in file order: 1 for each marker, or the
+/// positive number its `weights` table gives it.
+fn marker_weights(file: &ModelFile, src: &Source) -> Result<Vec<Vec<f64>>, ModelError> {
     let mut weights: Vec<Vec<f64>> = Vec::with_capacity(file.segments.len());
     for s in &file.segments {
         let seg = s.name.get_ref();
@@ -354,7 +511,7 @@ pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model
         if let Some(t) = &s.weights {
             for (m, v) in t.get_ref() {
                 let Some(k) = markers.iter().position(|x| x == m) else {
-                    return Err(err(
+                    return Err(src.err(
                         Some(t.span()),
                         format!(
                             "segment {seg}: weights: {m:?} is not one of its markers ({})",
@@ -366,14 +523,14 @@ pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model
                     toml::Value::Float(x) => *x,
                     toml::Value::Integer(i) => *i as f64,
                     other => {
-                        return Err(err(
+                        return Err(src.err(
                             Some(t.span()),
                             format!("segment {seg}: weights: {m:?} = {other} is not a number"),
                         ))
                     }
                 };
                 if !(x.is_finite() && x > 0.0) {
-                    return Err(err(
+                    return Err(src.err(
                         Some(t.span()),
                         format!("segment {seg}: weights: {m:?} = {x} must be a positive number"),
                     ));
@@ -383,23 +540,25 @@ pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model
         }
         weights.push(w);
     }
+    Ok(weights)
+}
 
-    // Parents first, file order among siblings.
-    let n = file.segments.len();
-    let mut order: Vec<usize> = Vec::with_capacity(n);
-    let mut placed = vec![false; n];
-    while order.len() < n {
-        for i in 0..n {
-            if !placed[i] && parent[i].is_none_or(|p| placed[p]) {
-                placed[i] = true;
-                order.push(i);
-            }
-        }
-    }
-    let mut new_index = vec![0usize; n];
+/// The model's segments and joints in `order`, one joint per non-root segment (a segment
+/// without a `[[joint]]` table gets the joint `PARENT-CHILD`).
+fn assemble(
+    file: &ModelFile,
+    order: &[usize],
+    parent: &[Option<usize>],
+    frames: Vec<FrameMethod>,
+    mut weights: Vec<Vec<f64>>,
+    file_joints: &FileJoints,
+    src: &Source,
+) -> Result<(Vec<Segment>, Vec<Joint>), ModelError> {
+    let mut new_index = vec![0usize; order.len()];
     for (new, &old) in order.iter().enumerate() {
         new_index[old] = new;
     }
+    let mut frames: Vec<Option<FrameMethod>> = frames.into_iter().map(Some).collect();
     let segments: Vec<Segment> = order
         .iter()
         .map(|&old| {
@@ -408,26 +567,26 @@ pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model
                 name: s.name.get_ref().clone(),
                 parent: parent[old].map(|p| new_index[p]),
                 markers: s.markers.get_ref().clone(),
-                frame: frames[old].clone(),
+                frame: frames[old].take().unwrap_or(FrameMethod::Cluster),
                 landmarks: s
                     .landmarks
                     .as_ref()
                     .map(|l| l.get_ref().clone())
                     .unwrap_or_default(),
                 anatomical: None,
-                weights: weights[old].clone(),
+                weights: std::mem::take(&mut weights[old]),
                 inertia: None,
             }
         })
         .collect();
-    let mut joints = Vec::with_capacity(n - 1);
-    for &old in &order {
+    let mut joints = Vec::with_capacity(order.len().saturating_sub(1));
+    for &old in order {
         let Some(p_old) = parent[old] else { continue };
-        let (name, prior, extra) = match joint_of_child[old] {
+        let (name, prior, extra) = match file_joints.of_child[old] {
             Some(k) => (
                 file.joints[k].name.get_ref().clone(),
-                priors[k].clone(),
-                extras[k].clone(),
+                file_joints.priors[k].clone(),
+                file_joints.extras[k].clone(),
             ),
             None => {
                 let g = format!(
@@ -435,8 +594,8 @@ pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model
                     file.segments[p_old].name.get_ref(),
                     file.segments[old].name.get_ref()
                 );
-                if let Some(&k) = joint_names.get(g.as_str()) {
-                    return Err(err(
+                if let Some(&k) = file_joints.names.get(g.as_str()) {
+                    return Err(src.err(
                         Some(file.joints[k].name.span()),
                         format!(
                             "segment {} has no [[joint]] table, and the name {g:?} it would get is taken by the joint of another segment",
@@ -458,8 +617,17 @@ pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model
             joint_type: extra.joint_type,
         });
     }
-    let mut segments = segments;
-    // Triad points `joint(NAME)`: only the segment's own proximal joint, with a regression.
+    Ok((segments, joints))
+}
+
+/// Triad points `joint(NAME)`: only the segment's own proximal joint, with a regression.
+fn check_triad_joints(
+    file: &ModelFile,
+    order: &[usize],
+    segments: &[Segment],
+    joints: &[Joint],
+    src: &Source,
+) -> Result<(), ModelError> {
     for (new, &old) in order.iter().enumerate() {
         let s = &file.segments[old];
         let FrameMethod::Triad(points) = &segments[new].frame else {
@@ -480,51 +648,14 @@ pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model
                 Some(_) => None,
             };
             if let Some(why) = why {
-                return Err(err(
+                return Err(src.err(
                     Some(s.frame.span()),
                     format!("segment {seg}: triad point joint({name}): a triad may use only the centre of the segment's own proximal joint when that joint's centre comes from a regression over the parent's markers; {why}"),
                 ));
             }
         }
     }
-    // Anatomical frames, checked against the final joints.
-    for (new, &old) in order.iter().enumerate() {
-        let s = &file.segments[old];
-        let Some(a) = &s.anatomical else { continue };
-        let seg = s.name.get_ref();
-        let def = anatomical_frame(a.get_ref(), new, &segments, &joints).map_err(|m| {
-            err(
-                Some(a.span()),
-                format!("segment {seg}: anatomical frame: {m}"),
-            )
-        })?;
-        segments[new].anatomical = Some(def);
-    }
-    // Inertial parameters, over the segment's points as anatomical frames are.
-    for (new, &old) in order.iter().enumerate() {
-        let s = &file.segments[old];
-        let Some(i) = &s.inertia else { continue };
-        let seg = s.name.get_ref();
-        let part = joints
-            .iter()
-            .find(|j| j.child == new)
-            .and_then(|j| j.kind)
-            .map(|k| match k {
-                JointKind::Hip => super::BsipPart::Thigh,
-                JointKind::Knee => super::BsipPart::Shank,
-                JointKind::Ankle => super::BsipPart::Foot,
-            });
-        let point = |what: &str, text: &str| segment_point(what, text, new, &segments, &joints);
-        let def = super::inertia::check(i.get_ref(), part, &point)
-            .map_err(|m| err(Some(i.span()), format!("segment {seg}: inertia: {m}")))?;
-        segments[new].inertia = Some(def);
-    }
-    Ok(Model {
-        name: model_name.clone(),
-        description: file.description.trim().to_string(),
-        segments,
-        joints,
-    })
+    Ok(())
 }
 
 /// A joint's clinical kind, side and regression, as checked.
@@ -591,6 +722,8 @@ fn axis_source(
 
 type SpannedMsg = (Option<std::ops::Range<usize>>, String);
 
+/// A joint table's kind, side and hip-centre regression (over markers of its parent segment,
+/// `parent`: a file index).
 fn joint_extras(
     j: &JointFile,
     parent: usize,
@@ -598,7 +731,6 @@ fn joint_extras(
     point_home: &HashMap<&str, usize>,
     file: &ModelFile,
 ) -> Result<JointExtras, SpannedMsg> {
-    let _ = child;
     let kind = match &j.kind {
         None => None,
         Some(k) => Some(match k.get_ref().trim() {
@@ -640,67 +772,21 @@ fn joint_extras(
         },
     };
     let regression = match &j.regression {
-        None => {
-            if use_for_frames {
-                return Err((
-                    j.centre.as_ref().map(|c| c.span()),
-                    "centre = \"regression\" needs a regression table".into(),
-                ));
-            }
-            None
+        None if use_for_frames => {
+            return Err((
+                j.centre.as_ref().map(|c| c.span()),
+                "centre = \"regression\" needs a regression table".into(),
+            ))
         }
+        None => None,
         Some(r) => {
-            let span = Some(r.span());
-            let rf = r.get_ref();
             if kind.is_some_and(|k| k != JointKind::Hip) {
                 return Err((
-                    span,
+                    Some(r.span()),
                     "a hip-centre regression on a joint that is not a hip".into(),
                 ));
             }
-            let method = match rf.method.trim() {
-                "bell" => RegressionMethod::Bell,
-                "harrington" => RegressionMethod::Harrington,
-                other => {
-                    return Err((
-                        span,
-                        format!("regression method {other:?} is not \"bell\" or \"harrington\""),
-                    ))
-                }
-            };
-            let pelvis = file.segments[parent].name.get_ref();
-            let point = |what: &str, text: &str| -> Result<Point, SpannedMsg> {
-                let pt = parse_point(text)
-                    .map_err(|m| (span.clone(), format!("regression {what}: {m}")))?;
-                for m in pt.markers() {
-                    if point_home.get(m) != Some(&parent) {
-                        return Err((
-                            span.clone(),
-                            format!("regression {what}: {m:?} is not a marker or landmark of the joint's parent segment {pelvis}"),
-                        ));
-                    }
-                }
-                Ok(pt)
-            };
-            let r_asis = point("r_asis", &rf.r_asis)?;
-            let l_asis = point("l_asis", &rf.l_asis)?;
-            let psis = rf.psis.as_deref().map(|p| point("psis", p)).transpose()?;
-            if psis.is_none() {
-                return Err((span, "a regression needs psis (the PSIS midpoint or a sacrum marker: it fixes the pelvis frame's anterior direction, and Harrington's pelvic depth)".into()));
-            }
-            if same_point(&r_asis, &l_asis) {
-                return Err((
-                    span,
-                    "regression: r_asis and l_asis are the same point".into(),
-                ));
-            }
-            Some(HipRegression {
-                method,
-                r_asis,
-                l_asis,
-                psis,
-                use_for_frames,
-            })
+            Some(hip_regression(r, use_for_frames, parent, point_home, file)?)
         }
     };
     let axis = |v: &Option<Spanned<toml::Value>>, what: &str| -> Result<AxisSource, SpannedMsg> {
@@ -750,17 +836,73 @@ fn joint_extras(
     })
 }
 
-/// A point of segment `seg` (a marker or landmark of it, a midpoint of them, or a joint of the
-/// segment), parsed and checked; `what` names it in errors.
+/// A joint's `regression` table: its method and its points, markers or landmarks of the
+/// joint's parent segment (the pelvis; `parent`: a file index).
+fn hip_regression(
+    r: &Spanned<RegressionFile>,
+    use_for_frames: bool,
+    parent: usize,
+    point_home: &HashMap<&str, usize>,
+    file: &ModelFile,
+) -> Result<HipRegression, SpannedMsg> {
+    let span = Some(r.span());
+    let rf = r.get_ref();
+    let method = match rf.method.trim() {
+        "bell" => RegressionMethod::Bell,
+        "harrington" => RegressionMethod::Harrington,
+        other => {
+            return Err((
+                span,
+                format!("regression method {other:?} is not \"bell\" or \"harrington\""),
+            ))
+        }
+    };
+    let pelvis = file.segments[parent].name.get_ref();
+    let point = |what: &str, text: &str| -> Result<Point, SpannedMsg> {
+        let pt =
+            parse_point(text).map_err(|m| (span.clone(), format!("regression {what}: {m}")))?;
+        for m in pt.markers() {
+            if point_home.get(m) != Some(&parent) {
+                return Err((
+                            span.clone(),
+                            format!("regression {what}: {m:?} is not a marker or landmark of the joint's parent segment {pelvis}"),
+                        ));
+            }
+        }
+        Ok(pt)
+    };
+    let r_asis = point("r_asis", &rf.r_asis)?;
+    let l_asis = point("l_asis", &rf.l_asis)?;
+    let psis = rf.psis.as_deref().map(|p| point("psis", p)).transpose()?;
+    if psis.is_none() {
+        return Err((span, "a regression needs psis (the PSIS midpoint or a sacrum marker: it fixes the pelvis frame's anterior direction, and Harrington's pelvic depth)".into()));
+    }
+    if same_point(&r_asis, &l_asis) {
+        return Err((
+            span,
+            "regression: r_asis and l_asis are the same point".into(),
+        ));
+    }
+    Ok(HipRegression {
+        method,
+        r_asis,
+        l_asis,
+        psis,
+        use_for_frames,
+    })
+}
+
+/// A point of segment `seg` (a marker or landmark of it, a midpoint of them, or the centre of
+/// one of the segment's joints), parsed and checked; `what` names it in errors.
 fn segment_point(
     what: &str,
     text: &str,
     seg: usize,
     segments: &[Segment],
     joints: &[Joint],
-) -> Result<AnatomicalPoint, String> {
+) -> Result<Point, String> {
     let s = &segments[seg];
-    let p = parse_anatomical_point(text).map_err(|m| format!("{what}: {m}"))?;
+    let p = parse_point_or_joint(text).map_err(|m| format!("{what}: {m}"))?;
     for m in p.markers() {
         if !s.markers.iter().chain(&s.landmarks).any(|x| x == m) {
             return Err(format!(
@@ -775,7 +917,7 @@ fn segment_point(
             ));
         }
     }
-    if let AnatomicalPoint::Joint(j) = &p {
+    if let Point::Joint(j) = &p {
         let ok = joints
             .iter()
             .any(|x| &x.name == j && (x.parent == seg || x.child == seg));
@@ -795,6 +937,7 @@ fn segment_point(
     Ok(p)
 }
 
+/// An anatomical frame definition of segment `seg`, over its points.
 fn anatomical_frame(
     a: &AnatomicalFile,
     seg: usize,
@@ -815,9 +958,9 @@ fn anatomical_frame(
         };
         let from = point(&format!("{what}.from"), &d.from)?;
         let to = point(&format!("{what}.to"), &d.to)?;
-        let key = |p: &AnatomicalPoint| {
+        let key = |p: &Point| {
             let mut v: Vec<String> = match p {
-                AnatomicalPoint::Joint(j) => vec![format!("joint({j})")],
+                Point::Joint(j) => vec![format!("joint({j})")],
                 _ => p.markers().iter().map(|m| m.to_string()).collect(),
             };
             v.sort();
@@ -873,7 +1016,7 @@ fn parse_frame(v: &toml::Value) -> Result<FrameMethod, String> {
                 let s = it
                     .as_str()
                     .ok_or_else(|| format!("triad point {it} is not a string; {EXPECTED}"))?;
-                pts.push(parse_triad_point(s).map_err(|m| format!("triad: {m}"))?);
+                pts.push(parse_point_or_joint(s).map_err(|m| format!("triad: {m}"))?);
             }
             let [a, b, c]: [Point; 3] = pts.try_into().map_err(|_| EXPECTED.to_string())?;
             Ok(FrameMethod::Triad([a, b, c]))

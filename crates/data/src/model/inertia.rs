@@ -20,7 +20,7 @@
 
 use serde::Deserialize;
 
-use super::AnatomicalPoint;
+use super::Point;
 
 /// A published table of body-segment inertial parameters.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -112,9 +112,9 @@ pub struct InertiaDef {
     /// The table and the row, when the parameters come from a table.
     pub table: Option<(BsipTable, BsipPart)>,
     /// The table's proximal end point (with a table).
-    pub from: Option<AnatomicalPoint>,
+    pub from: Option<Point>,
     /// The table's distal end point (with a table).
-    pub to: Option<AnatomicalPoint>,
+    pub to: Option<Point>,
     /// Mass, overriding the table's.
     pub mass: Option<MassSpec>,
     /// Centre of mass in the segment's anatomical frame (m), overriding the table's.
@@ -144,7 +144,7 @@ pub(crate) struct InertiaFile {
 pub(crate) fn check(
     f: &InertiaFile,
     part_from_joint: Option<BsipPart>,
-    point: &dyn Fn(&str, &str) -> Result<AnatomicalPoint, String>,
+    point: &dyn Fn(&str, &str) -> Result<Point, String>,
 ) -> Result<InertiaDef, String> {
     let table = f
         .table
@@ -343,8 +343,8 @@ mod tests {
         toml::from_str(text).unwrap()
     }
 
-    fn point(_: &str, s: &str) -> Result<AnatomicalPoint, String> {
-        crate::model::file::parse_anatomical_point(s)
+    fn point(_: &str, s: &str) -> Result<Point, String> {
+        crate::model::file::parse_point_or_joint(s)
     }
 
     #[test]

@@ -32,7 +32,6 @@ pub fn near_singular_counts(fit: &Fit) -> Vec<(String, usize)> {
     for s in &fit.segments {
         let c = s
             .link
-            .poses
             .iter()
             .flatten()
             .filter(|p| near_singular(&p.rotation))
@@ -40,11 +39,11 @@ pub fn near_singular_counts(fit: &Fit) -> Vec<(String, usize)> {
         out.push((s.name.clone(), c));
     }
     for j in &fit.joints {
-        let pa = &fit.segments[j.parent].link.poses;
-        let ch = &fit.segments[j.child].link.poses;
+        let pa = &fit.segments[j.parent].link;
+        let ch = &fit.segments[j.child].link;
         let c = pa
             .iter()
-            .zip(ch)
+            .zip(ch.iter())
             .filter(|(u, l)| match (u, l) {
                 (Some(u), Some(l)) => {
                     // (A_uᵀ A_l)_13 alone decides most frames; the product only when close.
