@@ -6,5 +6,6 @@
 //! these.
 
 pub mod batch;
+pub mod conventional;
 pub mod dynamics;
 pub mod pipeline;

@@ -80,6 +80,9 @@ pub enum PipelineError {
     /// none.
     #[error("the global solver's marker positions are to come from the static trial, and no static trial was given")]
     StaticMarkersWithoutStatic,
+    /// A conventional model (Plug-in Gait): markers, measurements, static trial.
+    #[error(transparent)]
+    Conventional(#[from] crate::conventional::ConventionalError),
     /// Inverse dynamics.
     #[error(transparent)]
     Dynamics(#[from] linkfit_core::dynamics::DynamicsError),
@@ -198,18 +201,23 @@ pub fn run(req: &FitRequest) -> Result<FittedTrial, PipelineError> {
         .map(|m| LabelMap::load(Path::new(m)))
         .transpose()?;
     let rec = read_recording(Path::new(&req.trial))?;
-    let static_trial = req
+    let static_rec = req
         .static_trial
         .as_deref()
-        .map(|s| read_named(Path::new(s)))
+        .map(|s| read_recording(Path::new(s)))
         .transpose()?;
-    let mut fitted = run_trial_with(
+    let (static_trial, static_c3d) = match static_rec {
+        Some(r) => (Some(r.trial), r.c3d),
+        None => (None, None),
+    };
+    let mut fitted = run_trial_full(
         req,
         model,
         map.as_ref(),
         rec.trial,
         static_trial,
         rec.c3d.as_ref(),
+        static_c3d,
     )?;
     fitted.read_warnings = rec.warnings;
     Ok(FittedTrial {
@@ -237,9 +245,23 @@ pub fn run_trial_with(
     req: &FitRequest,
     model: Model,
     map: Option<&LabelMap>,
+    trial: Trial,
+    static_trial: Option<Trial>,
+    c3d: Option<&Parameters>,
+) -> Result<Fitted, PipelineError> {
+    run_trial_full(req, model, map, trial, static_trial, c3d, None)
+}
+
+/// [`run_trial_with`], with the static trial's C3D parameter section too (where a conventional
+/// model reads the subject's measurements, [`crate::conventional`]).
+pub fn run_trial_full(
+    req: &FitRequest,
+    model: Model,
+    map: Option<&LabelMap>,
     mut trial: Trial,
     static_trial: Option<Trial>,
     c3d: Option<&Parameters>,
+    static_c3d: Option<Parameters>,
 ) -> Result<Fitted, PipelineError> {
     let mut notes = Vec::new();
     check_range(&trial)?;
@@ -261,6 +283,26 @@ pub fn run_trial_with(
             error,
         }
     })?;
+    if let Some(def) = model.conventional.clone() {
+        let st = match static_trial {
+            Some(mut st) => {
+                linkfit_data::model::labels::apply(&mut st, &model, map)?;
+                let zeros = ConditionOptions {
+                    zeros_as_missing: true,
+                    ..ConditionOptions::default()
+                };
+                linkfit_core::condition::condition(&mut st, &zeros).map_err(|error| {
+                    PipelineError::Condition {
+                        source_name: st.source.clone(),
+                        error,
+                    }
+                })?;
+                Some((st, static_c3d))
+            }
+            None => None,
+        };
+        return crate::conventional::run(req, model, &def, trial, c3d, st, notes, conditioning);
+    }
     let mut static_for_markers: Option<Trial> = None;
     if req.marker_positions == MarkerSource::Static && static_trial.is_none() {
         return Err(PipelineError::StaticMarkersWithoutStatic);
@@ -399,6 +441,7 @@ pub fn run_trial_with(
         notes,
         dynamics,
         read_warnings: Vec::new(),
+        conventional: None,
     })
 }
 

@@ -36,6 +36,9 @@ pub struct Fitted {
     /// frame count taken from another parameter... (`linkfit_io::Recording::warnings`); empty
     /// for a trial made in memory. `summary.json` lists them first under `warnings`.
     pub read_warnings: Vec<String>,
+    /// With a conventional model (Plug-in Gait), its own frames, centres, angles and the
+    /// measurements used (`None` for every other model).
+    pub conventional: Option<crate::estimate::cgm::CgmOutput>,
 }
 
 /// The other solver's result on the same trial (`--compare-solvers`).

@@ -107,6 +107,11 @@ pub struct FitRequest {
     /// Inverse dynamics, when asked for (`--dynamics`).
     #[serde(default)]
     pub dynamics: Option<DynamicsRequest>,
+    /// Subject measurements for a conventional model (`--subject-param NAME=VALUE`: lengths in
+    /// mm, angles in degrees, mass in kg; `crate::model::measurements`), over those of the
+    /// files.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub subject_params: Vec<String>,
 }
 
 /// The frame in which `dynamics.csv` resolves joint forces and moments (`--moments-in`).
@@ -193,6 +198,7 @@ impl FitRequest {
             max_iterations: None,
             marker_positions: MarkerSource::Trial,
             dynamics: None,
+            subject_params: Vec::new(),
         }
     }
 

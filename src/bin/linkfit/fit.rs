@@ -104,6 +104,12 @@ pub struct Args {
     /// as it is in the --static trial).
     #[arg(long, value_enum, default_value = "trial", requires = "static_trial")]
     pub marker_positions: MarkerPositions,
+    /// A subject measurement for a conventional model (`cgm1-lower-body`), over the C3D's
+    /// PROCESSING values: `NAME=VALUE` with Plug-in Gait's names, lengths in mm, angles in
+    /// degrees, mass in kg (e.g. `LLegLength=880`, `MarkerDiameter=16`, `FlatFoot=1`).
+    /// Repeat for several.
+    #[arg(long = "subject-param", value_name = "NAME=VALUE")]
+    pub subject_params: Vec<String>,
     /// Output folder (created if needed).
     #[arg(long)]
     pub out: PathBuf,
@@ -272,6 +278,7 @@ fn request(args: &Args, trial: &Path) -> FitRequest {
             MarkerPositions::Static => MarkerSource::Static,
         },
         dynamics: args.dynamics.request(),
+        subject_params: args.subject_params.clone(),
     }
 }
 

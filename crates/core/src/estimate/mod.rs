@@ -17,6 +17,8 @@
 //! - [`angles`]: joint angles of anatomical frames, clinical names and signs;
 //! - [`calibration`]: static calibration of landmarks (CAST) and their reconstruction;
 //! - [`regression`]: Bell and Harrington hip-centre regressions;
+//! - [`cgm`]: the conventional gait model (Plug-in Gait / CGM 1.0), its static calibration and
+//!   its angles in Plug-in Gait's conventions; [`chord`]: its chord function;
 //! - [`vmarkers`]: validation by virtual markers (Eq. 8), summarised by [`stats`];
 //! - [`triad_check`]: how well-conditioned each triad is on a trial's markers;
 //! - [`rotation`]: the nearest rotation (every least-squares rotation: cluster fits, constant
@@ -31,7 +33,9 @@ pub mod accumulator;
 pub mod anatomy;
 pub mod angles;
 pub mod calibration;
+pub mod cgm;
 pub mod chain;
+pub mod chord;
 pub mod error;
 pub mod euler;
 pub mod fit;

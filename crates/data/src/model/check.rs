@@ -108,6 +108,7 @@ pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model
         description: file.description.trim().to_string(),
         segments,
         joints,
+        conventional: None,
     })
 }
 

@@ -95,6 +95,8 @@
 //!   table (de Leva 1996 male or female, Dempster/Winter) between two points of the segment, or
 //!   explicit (mass, centre of mass, inertia tensor in the anatomical frame); see
 //!   [`crate::model::inertia`].
+//! - **`[conventional]`** (instead of segments and joints): a measurement-driven model, the
+//!   conventional gait model (Plug-in Gait); see [`crate::model::conventional`].
 //! - Unknown keys are errors (a misspelt `prior` must not be silently ignored).
 //!
 //! After loading, segments are ordered parents first (`segments[0]` is the root; siblings keep
@@ -123,6 +125,9 @@ pub(crate) struct ModelFile {
     pub segments: Vec<SegmentFile>,
     #[serde(default, rename = "joint")]
     pub joints: Vec<JointFile>,
+    /// A conventional model's recipe ([`super::conventional`]).
+    #[serde(default)]
+    pub conventional: Option<Spanned<super::conventional::ConventionalDef>>,
 }
 
 /// A `[[segment]]` table as written.
@@ -225,6 +230,9 @@ pub fn from_toml_str(text: &str, origin: &Path) -> Result<Model, ModelError> {
         path: origin.to_path_buf(),
         msg: describe_toml_error(text, &e),
     })?;
+    if let Some(c) = &file.conventional {
+        return super::conventional::build(&file, c, text, origin);
+    }
     check::build(&file, text, origin)
 }
 
@@ -356,6 +364,9 @@ impl Model {
     /// The model in the TOML format of [`crate::model::file`]: every segment (parents first) and
     /// every joint written out, so that [`from_toml_str`] gives the same model back.
     pub fn to_toml(&self) -> String {
+        if let Some(c) = &self.conventional {
+            return super::conventional::to_toml(&self.name, &self.description, c);
+        }
         let seg_name = |i: usize| -> &str { self.segments.get(i).map_or("?", |s| s.name.as_str()) };
         let mut out = String::new();
         out.push_str(&format!("name = {}\n", quote(&self.name)));

@@ -8,10 +8,12 @@
 //! label map before fitting, so the estimation core only ever sees model names.
 
 pub mod check;
+pub mod conventional;
 mod error;
 pub mod file;
 pub mod inertia;
 pub mod labels;
+pub mod measurements;
 
 pub use error::ModelError;
 pub use file::{from_toml_str, load, load_file};
@@ -317,6 +319,9 @@ pub struct Model {
     pub segments: Vec<Segment>,
     /// Joints, in the order of their child segments.
     pub joints: Vec<Joint>,
+    /// For a conventional (measurement-driven) model, its recipe: its segment frames and
+    /// joint centres come from it, not from Steps 1–2 ([`conventional`]).
+    pub conventional: Option<conventional::ConventionalDef>,
 }
 
 impl Model {

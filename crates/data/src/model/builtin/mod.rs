@@ -8,6 +8,11 @@
 //! - `paper-lower-body`: both legs (pelvis, thighs, shanks, feet) with side-prefixed Table I
 //!   markers (`r-GT`, `l-LE`...), anatomical frames on every segment, left joints mirrored.
 //!
+//! - `cgm1-lower-body`: the conventional gait model 1.0 as Vicon's Plug-in Gait computes it
+//!   (both legs, the Plug-in Gait markers `LASI`, `RASI`, `LPSI`/`RPSI` or `SACR`, `LTHI`,
+//!   `LKNE`, `LTIB`, `LANK`, `LTOE`, `LHEE`...), a `[conventional]` model
+//!   ([`crate::model::conventional`]).
+//!
 //! The paper's models carry the anatomical frames of DESIGN.md's table (Step 3), joint kinds
 //! (hip, knee, ankle) and a Harrington hip regression for comparison with Step 2.
 
@@ -21,6 +26,7 @@ const BUILTINS: &[(&str, &str)] = &[
         include_str!("paper-right-leg-cluster.toml"),
     ),
     ("paper-lower-body", include_str!("paper-lower-body.toml")),
+    ("cgm1-lower-body", include_str!("cgm1-lower-body.toml")),
 ];
 
 /// Names of the built-in models.
@@ -29,6 +35,7 @@ pub fn names() -> &'static [&'static str] {
         "paper-right-leg",
         "paper-right-leg-cluster",
         "paper-lower-body",
+        "cgm1-lower-body",
     ]
 }
 
@@ -157,6 +164,7 @@ mod tests {
                     joint_type: JointType::Spherical,
                 },
             ],
+            conventional: None,
         }
     }
 
