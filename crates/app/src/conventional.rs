@@ -532,15 +532,36 @@ pub fn as_fit(
             poses: v.into_iter().map(|p| p.ok_or(missing)).collect(),
         })
         .collect();
+    // Thigh: mean |HJC − KJC|; shank: mean |KJC − AJC|.
+    let mean_length = |i: usize, upper: bool| {
+        let d: Vec<f64> = run
+            .frames
+            .iter()
+            .filter_map(|f| {
+                let (a, b) = if upper {
+                    (f.hjc[i], f.kjc[i])
+                } else {
+                    (f.kjc[i], f.ajc[i])
+                };
+                a.zip(b).map(|(a, b)| (a - b).norm())
+            })
+            .collect();
+        (!d.is_empty()).then(|| d.iter().sum::<f64>() / d.len() as f64)
+    };
     let segments: Vec<SegmentFit> = model
         .segments
         .iter()
         .zip(&frames)
-        .map(|(s, f)| SegmentFit {
+        .enumerate()
+        .map(|(k, (s, f))| SegmentFit {
             name: s.name.clone(),
-            method: FrameChoice::Cluster,
+            method: FrameChoice::Recipe,
             link: f.clone(),
-            length_m: None,
+            length_m: match k {
+                1 | 4 => mean_length(k / 4, true),
+                2 | 5 => mean_length(k / 4, false),
+                _ => None,
+            },
         })
         .collect();
     let centres = |i: usize, k: usize| -> Vec<Option<Vector3<f64>>> {

@@ -168,15 +168,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     all_inputs.extend(args.dynamics.inputs());
     batch::prepare_output(&args.out, &all_inputs, args.force)?;
-    let static_trial = args
+    // The static trial's C3D parameters hold a conventional model's measurements.
+    let static_rec = args
         .static_trial
         .as_deref()
-        .map(linkfit::pipeline::read_named)
+        .map(linkfit::pipeline::read_recording)
         .transpose()?;
     if single {
-        run_single(&args, &inputs[0], model, map, static_trial)
+        run_single(&args, &inputs[0], model, map, static_rec)
     } else {
-        run_batch(&args, &inputs, model, map, static_trial)
+        run_batch(&args, &inputs, model, map, static_rec.map(|r| r.trial))
     }
 }
 
@@ -185,17 +186,22 @@ fn run_single(
     trial_path: &Path,
     model: linkfit::Model,
     map: Option<LabelMap>,
-    static_trial: Option<linkfit::Trial>,
+    static_rec: Option<linkfit::io::Recording>,
 ) -> anyhow::Result<()> {
     let rec = linkfit::pipeline::read_recording(trial_path)?;
     let req = request(args, trial_path);
-    let mut fitted = linkfit::pipeline::run_trial_with(
+    let (static_trial, static_c3d) = match static_rec {
+        Some(r) => (Some(r.trial), r.c3d),
+        None => (None, None),
+    };
+    let mut fitted = linkfit::pipeline::run_trial_full(
         &req,
         model,
         map.as_ref(),
         rec.trial,
         static_trial,
         rec.c3d.as_ref(),
+        static_c3d,
     )?;
     fitted.read_warnings = rec.warnings;
     for w in &fitted.read_warnings {

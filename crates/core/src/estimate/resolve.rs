@@ -94,6 +94,13 @@ pub fn resolve_segment(
             format!("there is no segment #{segment}"),
         ));
     };
+    if model.conventional.is_some() {
+        return Err(invalid_model(
+            trial,
+            model,
+            "a conventional model's segments are placed by its recipe, not by Steps 1–2 (fit it through the pipeline, or linkfit_core::estimate::cgm)".into(),
+        ));
+    }
     check_markers(trial, model, [segment])?;
     let choice = opts.frames.unwrap_or(match s.frame {
         FrameMethod::Triad(_) => FrameChoice::Triad,
@@ -102,6 +109,11 @@ pub fn resolve_segment(
     match choice {
         FrameChoice::Triad => resolve_triad(trial, model, segment, opts),
         FrameChoice::Cluster => resolve_cluster(trial, model, segment),
+        FrameChoice::Recipe => Err(invalid_model(
+            trial,
+            model,
+            "frames \"recipe\" are a conventional model's own; choose triad or cluster".into(),
+        )),
     }
 }
 

@@ -71,14 +71,19 @@ pub enum FrameChoice {
     Triad,
     /// The least-squares rigid fit of all the segment's markers.
     Cluster,
+    /// Made frame by frame by a conventional model's recipe from markers, joint centres and
+    /// measurements ([`conventional`]): what a fit reports for such a model's segments, not a
+    /// choice for other models.
+    Recipe,
 }
 
 impl FrameChoice {
-    /// `triad` or `cluster`.
+    /// `triad`, `cluster` or `recipe`.
     pub fn as_str(self) -> &'static str {
         match self {
             FrameChoice::Triad => "triad",
             FrameChoice::Cluster => "cluster",
+            FrameChoice::Recipe => "recipe",
         }
     }
 }

@@ -10,6 +10,9 @@
 //! through unchanged: [`linkfit_io::c3d::write_with_parameters`] rewrites only the parameters that describe the
 //! points.
 //!
+//! With a conventional model (Plug-in Gait), its joint centres and angles under Plug-in Gait's
+//! names and conventions ([`add_pig_points`]).
+//!
 //! With inverse dynamics ([`add_dynamics_points`]), joint moments and powers are added as points
 //! named as Plug-in Gait names them (`RHipMoment`, `LKneePower`, …; R/L from the joint's side,
 //! Hip/Knee/Ankle from its kind): a moment point holds the clinical moments per kg — x the
@@ -22,6 +25,7 @@
 use std::path::Path;
 
 use linkfit_core::dynamics::Dynamics;
+use linkfit_core::estimate::cgm::{CgmOutput, PIG_ANGLE_NAMES, SIDE_PREFIX};
 use linkfit_core::estimate::Fit;
 use linkfit_data::model::{JointKind, Side};
 use linkfit_data::trial::Trial;
@@ -127,6 +131,70 @@ pub fn add_dynamics_points(out: &mut Trial, d: &Dynamics) -> Result<(), String> 
             .map_err(|e| e.to_string())?;
     }
     Ok(())
+}
+
+/// Appends the conventional model's Plug-in Gait outputs to `out` under Plug-in Gait's names:
+/// the joint centres `LHJC`, `RHJC`, `LKJC`, `RKJC`, `LAJC`, `RAJC` (in the trial's units) and
+/// the angles `LPelvisAngles`, `LHipAngles`, `LKneeAngles`, `LAnkleAngles`,
+/// `LFootProgressAngles` and the same with `R` (degrees, Plug-in Gait's signs and order: X
+/// sagittal, Y frontal, Z transverse). A point of the trial with one of these names (Vicon's
+/// own, in a file Plug-in Gait processed) is kept, renamed `<name>-input`, so that the names
+/// hold linkfit's values.
+pub fn add_pig_points(out: &mut Trial, cg: &CgmOutput) -> Result<(), String> {
+    let push = |out: &mut Trial, name: String, v: Vec<Option<nalgebra::Vector3<f64>>>| {
+        if let Some(i) = out.markers.index_of(&name) {
+            let renamed = unique_label(out, &format!("{name}-input"));
+            out.markers.rename(i, renamed);
+        }
+        out.markers.push_marker(name, &v).map_err(|e| e.to_string())
+    };
+    let centres: [(
+        &str,
+        fn(&linkfit_core::estimate::cgm::CgmFrame, usize) -> Option<nalgebra::Vector3<f64>>,
+    ); 3] = [
+        ("HJC", |f, i| f.hjc[i]),
+        ("KJC", |f, i| f.kjc[i]),
+        ("AJC", |f, i| f.ajc[i]),
+    ];
+    for (name, get) in centres {
+        for (i, side) in SIDE_PREFIX.iter().enumerate() {
+            let v = cg.run.frames.iter().map(|f| get(f, i)).collect();
+            push(out, format!("{side}{name}"), v)?;
+        }
+    }
+    // The writer scales points from metres to the file's unit: pre-divide the degrees.
+    let scale = out.units.to_metres();
+    for (i, side) in SIDE_PREFIX.iter().enumerate() {
+        for (k, name) in PIG_ANGLE_NAMES.iter().enumerate() {
+            let v = cg.run.angles_deg[i][k]
+                .iter()
+                .map(|a| a.map(|a| nalgebra::Vector3::from(a) * scale))
+                .collect();
+            push(out, format!("{side}{name}"), v)?;
+        }
+    }
+    Ok(())
+}
+
+/// [`write_with_dynamics`], with a conventional model's Plug-in Gait outputs
+/// ([`add_pig_points`]) when `conventional` is given.
+pub fn write_fitted(
+    path: &Path,
+    trial: &Trial,
+    fit: &Fit,
+    dynamics: Option<&Dynamics>,
+    conventional: Option<&CgmOutput>,
+    parameters: Option<&linkfit_io::c3d::Parameters>,
+) -> Result<(), Error> {
+    let unwritable = |m: String| Error::new(path, ErrorKind::Unwritable(m));
+    let mut out = trial_with_fit(trial, fit).map_err(unwritable)?;
+    if let Some(d) = dynamics {
+        add_dynamics_points(&mut out, d).map_err(unwritable)?;
+    }
+    if let Some(c) = conventional {
+        add_pig_points(&mut out, c).map_err(unwritable)?;
+    }
+    linkfit_io::c3d::write_with_parameters(path, &out, parameters)
 }
 
 /// [`write`], with the joint moments and powers of `dynamics` added when given.

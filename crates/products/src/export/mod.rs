@@ -123,11 +123,12 @@ pub fn write_exports(
         let path = dir.join(format.file_name());
         match format {
             ExportFormat::Mot => mot::write(&path, &f.fit, f.kinematics.as_ref())?,
-            ExportFormat::C3d => c3d::write_with_dynamics(
+            ExportFormat::C3d => c3d::write_fitted(
                 &path,
                 &f.trial,
                 &f.fit,
                 f.dynamics.as_ref(),
+                f.conventional.as_ref(),
                 c3d_parameters,
             )?,
             ExportFormat::Bvh => bvh::write(&path, &f.fit, &bvh::BvhOptions::default())?,

@@ -71,7 +71,9 @@ fn frame_markers(model: &Model, s: usize, method: FrameChoice) -> Vec<&str> {
         (FrameChoice::Triad, FrameMethod::Cluster) => {
             seg.markers.iter().take(3).map(|m| m.as_str()).collect()
         }
-        (FrameChoice::Cluster, _) => seg.markers.iter().map(|m| m.as_str()).collect(),
+        (FrameChoice::Cluster | FrameChoice::Recipe, _) => {
+            seg.markers.iter().map(|m| m.as_str()).collect()
+        }
     }
 }
 

@@ -36,9 +36,11 @@ pub fn summary_text_noting(fit: &Fit, note: &dyn Fn(&Warning) -> Option<String>)
     let _ = writeln!(s, "\njoint    residual RMS   condition   frames used");
     for j in &fit.joints {
         let sol = &j.solution;
-        let cond = sol
-            .condition
-            .map_or("inf".to_string(), |c| format!("{c:.1}"));
+        let cond = match sol.condition {
+            Some(c) => format!("{c:.1}"),
+            None if sol.centre_given => "given".to_string(),
+            None => "inf".to_string(),
+        };
         let _ = writeln!(
             s,
             "{:<8} {:>9.2} mm   {:>9}   {:>6}{}",

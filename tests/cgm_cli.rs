@@ -1,0 +1,290 @@
+//! `linkfit fit --model cgm1-lower-body` from the command line: the Plug-in Gait outputs of
+//! `fit.c3d` read back against the angles Vicon stored in the same file, and the errors of bad
+//! input — a missing Plug-in Gait marker, a static trial of another subject, no static trial,
+//! a missing measurement — each naming what is wrong and what to do.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const PIG: &str = "BTKData/Input/C3DSamples/PiG";
+
+fn temp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("linkfit-cgm-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn linkfit(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_linkfit"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// `src` rewritten to `dst` after `edit` changed its trial and parameters.
+fn rewrite(
+    src: &Path,
+    dst: &Path,
+    edit: impl FnOnce(&mut linkfit::trial::Trial, &mut linkfit::io::c3d::Parameters),
+) {
+    let mut rec = linkfit::io::read(src).unwrap();
+    let mut params = rec.c3d.take().unwrap();
+    edit(&mut rec.trial, &mut params);
+    linkfit::io::c3d::write_with_parameters(dst, &rec.trial, Some(&params)).unwrap();
+}
+
+#[test]
+fn fit_c3d_holds_plug_in_gait_angles_and_centres_equal_to_vicons() {
+    let Some(root) = common::need::data_dir() else {
+        return;
+    };
+    let out = temp("c3d");
+    let run = linkfit(&[
+        "fit",
+        s(&root.join(PIG).join("PiG_Motion-FlatFoot-Full.c3d")),
+        "--model",
+        "cgm1-lower-body",
+        "--static",
+        s(&root.join(PIG).join("PiG_Calibration-FlatFoot-Full.c3d")),
+        "--subject-param",
+        "MarkerDiameter=16",
+        "--subject-param",
+        "FlatFoot=1",
+        "--export",
+        "c3d",
+        "--out",
+        s(&out),
+    ]);
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "{stderr}");
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(stdout.contains("static calibration"), "{stdout}");
+    // The clinical columns of angles.csv, as for every model.
+    let angles = std::fs::read_to_string(out.join("angles.csv")).unwrap();
+    let head = angles.lines().next().unwrap();
+    for c in ["l_hip_flexion", "r_knee_flexion", "l_ankle_dorsiflexion"] {
+        assert!(head.contains(c), "{head}");
+    }
+    let back = linkfit::io::read(out.join("fit.c3d")).unwrap().trial;
+    let m = &back.markers;
+    let to_deg = 1.0 / back.units.to_metres();
+    let mut compared = 0;
+    for side in ["L", "R"] {
+        for name in [
+            "PelvisAngles",
+            "HipAngles",
+            "KneeAngles",
+            "AnkleAngles",
+            "FootProgressAngles",
+        ] {
+            let ours = m
+                .index_of(&format!("{side}{name}"))
+                .expect("our angle point");
+            let vicon = m
+                .index_of(&format!("{side}{name}-input"))
+                .expect("Vicon's point, renamed");
+            for t in 0..back.n_frames() {
+                if let (Some(a), Some(b)) = (m.get(t, ours), m.get(t, vicon)) {
+                    let d = (a - b) * to_deg;
+                    assert!(d.amax() < 1e-3, "{side}{name} frame {t}: {a:?} vs {b:?}");
+                    compared += 1;
+                }
+            }
+        }
+        // Vicon's femur origin is the knee centre.
+        let kjc = m.index_of(&format!("{side}KJC")).unwrap();
+        let feo = m.index_of(&format!("{side}FEO")).unwrap();
+        for t in 0..back.n_frames() {
+            if let (Some(a), Some(b)) = (m.get(t, kjc), m.get(t, feo)) {
+                assert!((a - b).norm() < 1e-5, "{side}KJC frame {t}");
+            }
+        }
+        assert!(m.index_of(&format!("{side}HJC")).is_some());
+        assert!(m.index_of(&format!("{side}AJC")).is_some());
+    }
+    assert!(compared > 3000, "{compared}");
+}
+
+#[test]
+fn a_missing_plug_in_gait_marker_is_named_with_what_it_costs() {
+    let Some(root) = common::need::data_dir() else {
+        return;
+    };
+    let dir = temp("missing");
+    let trial = dir.join("no-lkne.c3d");
+    rewrite(
+        &root.join(PIG).join("PiG_Motion-FlatFoot-Full.c3d"),
+        &trial,
+        |t, _| {
+            let i = t.markers.index_of("LKNE").unwrap();
+            t.markers.rename(i, "LKNEE_OLD".into());
+        },
+    );
+    let run = linkfit(&[
+        "fit",
+        s(&trial),
+        "--model",
+        "cgm1-lower-body",
+        "--static",
+        s(&root.join(PIG).join("PiG_Calibration-FlatFoot-Full.c3d")),
+        "--out",
+        s(&dir.join("out")),
+    ]);
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(!run.status.success());
+    assert!(err.contains("no-lkne.c3d"), "{err}");
+    assert!(err.contains("marker LKNE is missing"), "{err}");
+    assert!(err.contains("knee centre"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn a_static_trial_of_another_subject_is_refused() {
+    let Some(root) = common::need::data_dir() else {
+        return;
+    };
+    let dir = temp("other");
+    let run = linkfit(&[
+        "fit",
+        s(&root.join(PIG).join("PiG_Motion-FlatFoot-Full.c3d")),
+        "--model",
+        "cgm1-lower-body",
+        "--static",
+        s(&root.join("pyCGM/SampleData/Test_Files/Static_trial.c3d")),
+        "--out",
+        s(&dir.join("out")),
+    ]);
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(!run.status.success());
+    assert!(err.contains("does not look like the same subject"), "{err}");
+    assert!(err.contains("Static_trial.c3d"), "{err}");
+    // Which measurement, with both values.
+    assert!(err.contains("in the static trial and"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn no_static_trial_and_no_offsets_is_a_clear_error() {
+    let Some(root) = common::need::data_dir() else {
+        return;
+    };
+    let dir = temp("nostatic");
+    let trial = dir.join("no-offsets.c3d");
+    rewrite(
+        &root.join(PIG).join("PiG_Motion-FlatFoot-Full.c3d"),
+        &trial,
+        |_, p| {
+            let g = p.group_mut("PROCESSING");
+            for n in [
+                "LStaticPlantFlex",
+                "RStaticPlantFlex",
+                "LStaticRotOff",
+                "RStaticRotOff",
+            ] {
+                g.remove(n);
+            }
+        },
+    );
+    let run = linkfit(&[
+        "fit",
+        s(&trial),
+        "--model",
+        "cgm1-lower-body",
+        "--out",
+        s(&dir.join("out")),
+    ]);
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(!run.status.success());
+    assert!(
+        err.contains("needs a static trial (--static FILE)"),
+        "{err}"
+    );
+    assert!(err.contains("no-offsets.c3d"), "{err}");
+    // With the offsets given, it fits.
+    let run = linkfit(&[
+        "fit",
+        s(&trial),
+        "--model",
+        "cgm1-lower-body",
+        "--subject-param",
+        "LStaticPlantFlex=6.6",
+        "--subject-param",
+        "RStaticPlantFlex=9.3",
+        "--out",
+        s(&dir.join("out2")),
+    ]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+}
+
+#[test]
+fn a_missing_measurement_is_named_and_can_be_given() {
+    let Some(root) = common::need::data_dir() else {
+        return;
+    };
+    let dir = temp("measure");
+    let trial = dir.join("no-knee-width.c3d");
+    rewrite(
+        &root.join(PIG).join("PiG_Motion-FlatFoot-Full.c3d"),
+        &trial,
+        |_, p| {
+            p.group_mut("PROCESSING").remove("LKneeWidth");
+        },
+    );
+    let static_trial = dir.join("static.c3d");
+    rewrite(
+        &root.join(PIG).join("PiG_Calibration-FlatFoot-Full.c3d"),
+        &static_trial,
+        |_, p| p.group_mut("PROCESSING").remove("LKneeWidth"),
+    );
+    let args = |extra: &[&'static str], out: &str| -> Vec<String> {
+        let mut v: Vec<String> = [
+            "fit",
+            s(&trial),
+            "--model",
+            "cgm1-lower-body",
+            "--static",
+            s(&static_trial),
+            "--out",
+        ]
+        .iter()
+        .map(|x| x.to_string())
+        .collect();
+        v.push(dir.join(out).display().to_string());
+        v.extend(extra.iter().map(|x| x.to_string()));
+        v
+    };
+    let a = args(&[], "out");
+    let run = linkfit(&a.iter().map(|x| x.as_str()).collect::<Vec<_>>());
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(!run.status.success());
+    assert!(err.contains("LKneeWidth"), "{err}");
+    assert!(err.contains("--subject-param"), "{err}");
+    assert!(!err.contains("RKneeWidth"), "{err}");
+    let a = args(&["--subject-param", "LKneeWidth=95"], "out2");
+    let run = linkfit(&a.iter().map(|x| x.as_str()).collect::<Vec<_>>());
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    // A misspelt name is refused with the list of known ones.
+    let a = args(&["--subject-param", "KneeWidth=95"], "out3");
+    let run = linkfit(&a.iter().map(|x| x.as_str()).collect::<Vec<_>>());
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(!run.status.success());
+    assert!(
+        err.contains("unknown subject parameter") && err.contains("LKneeWidth"),
+        "{err}"
+    );
+}
