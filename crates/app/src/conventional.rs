@@ -459,13 +459,14 @@ pub fn run(
         linkfit_data::AngleSequence::Isb => Sequence::Zxy,
     };
     let (fit, kinematics) = as_fit(&trial, &model, &run, seq);
-    let output = CgmOutput {
+    let mut output = CgmOutput {
         run,
         measurements: meas,
         subject: sub,
         offsets,
         calibration,
         flat_foot: flat,
+        moments: None,
     };
     let dynamics = match &req.dynamics {
         Some(d) => {
@@ -477,6 +478,7 @@ pub fn run(
             if req.lowpass_hz.is_none() {
                 notes.push(crate::pipeline::NOTE_DYNAMICS_UNFILTERED.into());
             }
+            output.moments = Some(pig_moments(&dy, &output.run));
             Some(dy)
         }
         None => None,
@@ -495,6 +497,30 @@ pub fn run(
         read_warnings: Vec::new(),
         conventional: Some(output),
     })
+}
+
+/// Plug-in Gait's moments (N·m/kg, [`cgm::pig_moment`]) of the joints of `dy` (in the model's
+/// joint order: l_hip, l_knee, l_ankle, r_hip...).
+fn pig_moments(
+    dy: &linkfit_core::dynamics::Dynamics,
+    run: &cgm::CgmTrial,
+) -> [[Vec<Option<[f64; 3]>>; 3]; 2] {
+    let mut out: [[Vec<Option<[f64; 3]>>; 3]; 2] = Default::default();
+    for (ji, j) in dy.joints.iter().enumerate().take(6) {
+        let (side, k) = (ji / 3, ji % 3);
+        out[side][k] = j
+            .lab
+            .iter()
+            .zip(&run.frames)
+            .map(|(l, f)| {
+                let l = l.as_ref()?;
+                let r = cgm::distal_frame(f, k, side)?;
+                let m = cgm::pig_moment(&l.moment, &r, k, side);
+                Some(m.map(|v| v / dy.body_mass_kg))
+            })
+            .collect();
+    }
+    out
 }
 
 /// Link poses, joint centres and anatomical kinematics of a run of the model, in linkfit's

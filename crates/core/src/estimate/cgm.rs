@@ -443,7 +443,11 @@ pub fn cgm_frame(
         } else {
             s * sub.tibial_torsion_rad[i]
         };
-        let rs_prox = rs * rot_z(-torsion);
+        let rs_prox = if torsion == 0.0 {
+            rs
+        } else {
+            rs * rot_z(-torsion)
+        };
         out.shank[i] = Some(Pose {
             origin: ajc,
             rotation: rs,
@@ -978,6 +982,42 @@ pub struct CgmOutput {
     pub calibration: Option<CgmCalibration>,
     /// The flat-foot option of the calibration.
     pub flat_foot: bool,
+    /// With inverse dynamics, per side and joint `[hip, knee, ankle]`, per frame, the net
+    /// joint moments as Plug-in Gait stores them ([`pig_moment`]; N·m/kg).
+    pub moments: Option<[[Vec<Option<[f64; 3]>>; 3]; 2]>,
+}
+
+/// The moment (N·m) `m_lab` on the distal segment about the joint centre, in the lab frame,
+/// as Plug-in Gait stores it (per kg: divide by the body mass): resolved in the distal
+/// segment's frame `distal` (Plug-in Gait axes; the knee's distal frame the tibia turned back
+/// by the torsion) and mapped to Plug-in Gait's components — X sagittal with extensor
+/// (ankle: plantar-flexor) moments positive, Y frontal, Z transverse:
+/// hip `(M_y, −s M_x, −s M_z)`, knee `(−M_y, −s M_x, −s M_z)`, ankle `(M_y, s M_z, −s M_x)`
+/// (`s` = −1 left, +1 right; joint 0 hip, 1 knee, 2 ankle).
+pub fn pig_moment(
+    m_lab: &Vector3<f64>,
+    distal: &Matrix3<f64>,
+    joint: usize,
+    side: usize,
+) -> [f64; 3] {
+    let m = distal.tr_mul(m_lab);
+    let s = SIDE_SIGN[side];
+    match joint {
+        0 => [m.y, -s * m.x, -s * m.z],
+        1 => [-m.y, -s * m.x, -s * m.z],
+        _ => [m.y, s * m.z, -s * m.x],
+    }
+}
+
+/// The distal frame of joint `joint` (0 hip, 1 knee, 2 ankle) of side `side` in frame `f`:
+/// thigh, untorsioned tibia, foot.
+pub fn distal_frame(f: &CgmFrame, joint: usize, side: usize) -> Option<Matrix3<f64>> {
+    match joint {
+        0 => f.thigh[side],
+        1 => f.shank_prox[side],
+        _ => f.foot[side],
+    }
+    .map(|p| p.rotation)
 }
 
 #[cfg(test)]

@@ -162,7 +162,10 @@ impl ConventionalDef {
     /// The segments (name, parent, role markers) and joints (name, kind, side) the recipe
     /// makes.
     pub fn model(&self, name: &str, description: &str) -> super::Model {
-        use super::{FrameMethod, Joint, JointKind, JointType, Model, Segment, Side};
+        use super::{
+            BsipPart, BsipTable, FrameMethod, InertiaDef, Joint, JointKind, JointType, Model,
+            Point, Segment, Side,
+        };
         let seg = |n: &str, parent: Option<usize>, roles: &[&str]| Segment {
             name: n.into(),
             parent,
@@ -172,6 +175,16 @@ impl ConventionalDef {
             anatomical: None,
             weights: vec![1.0; roles.len()],
             inertia: None,
+        };
+        // Inertial parameters as Plug-in Gait takes them: Dempster's, between the joint
+        // centres (the foot from the ankle centre to the toe marker).
+        let inertia = |part: BsipPart, from: Point, to: Point| InertiaDef {
+            table: Some((BsipTable::DempsterWinter, part)),
+            from: Some(from),
+            to: Some(to),
+            mass: None,
+            com_m: None,
+            inertia_kg_m2: None,
         };
         let mut segments = vec![seg(
             "pelvis",
@@ -185,9 +198,18 @@ impl ConventionalDef {
             let r = |x: &str| format!("{s}{x}");
             let (thi, kne, tib, ank, toe, hee) =
                 (r("THI"), r("KNE"), r("TIB"), r("ANK"), r("TOE"), r("HEE"));
-            segments.push(seg(&format!("{p}_thigh"), Some(0), &[&thi, &kne]));
-            segments.push(seg(&format!("{p}_shank"), Some(base), &[&tib, &ank]));
-            segments.push(seg(&format!("{p}_foot"), Some(base + 1), &[&toe, &hee]));
+            let j = |n: &str| Point::Joint(format!("{p}_{n}"));
+            let mut thigh = seg(&format!("{p}_thigh"), Some(0), &[&thi, &kne]);
+            thigh.inertia = Some(inertia(BsipPart::Thigh, j("hip"), j("knee")));
+            let mut shank = seg(&format!("{p}_shank"), Some(base), &[&tib, &ank]);
+            shank.inertia = Some(inertia(BsipPart::Shank, j("knee"), j("ankle")));
+            let mut foot = seg(&format!("{p}_foot"), Some(base + 1), &[&toe, &hee]);
+            foot.inertia = Some(inertia(
+                BsipPart::Foot,
+                j("ankle"),
+                Point::Marker(self.marker(&toe)),
+            ));
+            segments.extend([thigh, shank, foot]);
             for (k, (jn, kind)) in [
                 ("hip", JointKind::Hip),
                 ("knee", JointKind::Knee),

@@ -137,7 +137,10 @@ pub fn add_dynamics_points(out: &mut Trial, d: &Dynamics) -> Result<(), String> 
 /// the joint centres `LHJC`, `RHJC`, `LKJC`, `RKJC`, `LAJC`, `RAJC` (in the trial's units) and
 /// the angles `LPelvisAngles`, `LHipAngles`, `LKneeAngles`, `LAnkleAngles`,
 /// `LFootProgressAngles` and the same with `R` (degrees, Plug-in Gait's signs and order: X
-/// sagittal, Y frontal, Z transverse). A point of the trial with one of these names (Vicon's
+/// sagittal, Y frontal, Z transverse); with inverse dynamics the moments `LHipMoment`,
+/// `LKneeMoment`, `LAnkleMoment`... as Plug-in Gait stores them (N·(unit)/kg, N·mm/kg in a
+/// millimetre file, in the distal segment's frame, extensor moments positive in X;
+/// [`linkfit_core::estimate::cgm::pig_moment`]) instead of linkfit's clinical ones. A point of the trial with one of these names (Vicon's
 /// own, in a file Plug-in Gait processed) is kept, renamed `<name>-input`, so that the names
 /// hold linkfit's values.
 pub fn add_pig_points(out: &mut Trial, cg: &CgmOutput) -> Result<(), String> {
@@ -173,6 +176,18 @@ pub fn add_pig_points(out: &mut Trial, cg: &CgmOutput) -> Result<(), String> {
             push(out, format!("{side}{name}"), v)?;
         }
     }
+    // Moments per kg: N·m/kg scaled by the writer to N·(unit)/kg, N·mm/kg in a mm file.
+    if let Some(m) = &cg.moments {
+        for (i, side) in SIDE_PREFIX.iter().enumerate() {
+            for (k, joint) in ["Hip", "Knee", "Ankle"].iter().enumerate() {
+                let v = m[i][k]
+                    .iter()
+                    .map(|a| a.map(nalgebra::Vector3::from))
+                    .collect();
+                push(out, format!("{side}{joint}Moment"), v)?;
+            }
+        }
+    }
     Ok(())
 }
 
@@ -188,7 +203,8 @@ pub fn write_fitted(
 ) -> Result<(), Error> {
     let unwritable = |m: String| Error::new(path, ErrorKind::Unwritable(m));
     let mut out = trial_with_fit(trial, fit).map_err(unwritable)?;
-    if let Some(d) = dynamics {
+    // A conventional model's moment points carry Plug-in Gait's conventions instead.
+    if let (Some(d), None) = (dynamics, conventional) {
         add_dynamics_points(&mut out, d).map_err(unwritable)?;
     }
     if let Some(c) = conventional {
