@@ -171,6 +171,35 @@ fn a_static_trial_of_another_subject_is_refused() {
 }
 
 #[test]
+fn another_subjects_static_without_measurements_is_refused_by_its_pelvis() {
+    let Some(root) = common::need::data_dir() else {
+        return;
+    };
+    let dir = temp("other-pelvis");
+    // The other subject's static without its PROCESSING: the ASIS distance tells.
+    let st = dir.join("static-no-processing.c3d");
+    rewrite(
+        &root.join("pyCGM/SampleData/Test_Files/Static_trial.c3d"),
+        &st,
+        |_, p| p.remove_group("PROCESSING"),
+    );
+    let run = linkfit(&[
+        "fit",
+        s(&root.join(PIG).join("PiG_Motion-FlatFoot-Full.c3d")),
+        "--model",
+        "cgm1-lower-body",
+        "--static",
+        s(&st),
+        "--out",
+        s(&dir.join("out")),
+    ]);
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(!run.status.success());
+    assert!(err.contains("does not look like the same subject"), "{err}");
+    assert!(err.contains("ASIS markers are"), "{err}");
+}
+
+#[test]
 fn no_static_trial_and_no_offsets_is_a_clear_error() {
     let Some(root) = common::need::data_dir() else {
         return;

@@ -83,6 +83,56 @@ const PAIRS: &[(&str, Option<&str>, &str, &[&str])] = &[
         "pyCGM/SampleData/59993_Frame/59993_Frame_Static.c3d",
         &[],
     ),
+    // Static trials, through Plug-in Gait's static processing (the trial given as its own
+    // static trial).
+    (
+        "BTKData PiG Calibration-FlatFoot-Full (static)",
+        Some("BTKData/Input/C3DSamples/PiG/PiG_Calibration-FlatFoot-Full.c3d"),
+        "BTKData/Input/C3DSamples/PiG/PiG_Calibration-FlatFoot-Full.c3d",
+        &["MarkerDiameter=16", "FlatFoot=1"],
+    ),
+    (
+        "BTKData PiG Calibration2-NoOption (static)",
+        Some("BTKData/Input/C3DSamples/PiG/PiG_Calibration2-NoOption.c3d"),
+        "BTKData/Input/C3DSamples/PiG/PiG_Calibration2-NoOption.c3d",
+        &[],
+    ),
+    (
+        "BTKData PiG Calibration3_FF (static)",
+        Some("BTKData/Input/C3DSamples/PiG/PiG_Calibration3_FF.c3d"),
+        "BTKData/Input/C3DSamples/PiG/PiG_Calibration3_FF.c3d",
+        &["FlatFoot=1"],
+    ),
+    (
+        "BTKData PiG Calibration3_FF_N18 (static)",
+        Some("BTKData/Input/C3DSamples/PiG/PiG_Calibration3_FF_N18.c3d"),
+        "BTKData/Input/C3DSamples/PiG/PiG_Calibration3_FF_N18.c3d",
+        &["FlatFoot=1"],
+    ),
+    (
+        "BTKData PiG Calibration3_noFF (static)",
+        Some("BTKData/Input/C3DSamples/PiG/PiG_Calibration3_noFF.c3d"),
+        "BTKData/Input/C3DSamples/PiG/PiG_Calibration3_noFF.c3d",
+        &[],
+    ),
+    (
+        "pyCGM Static_trial (static)",
+        Some("pyCGM/SampleData/Test_Files/Static_trial.c3d"),
+        "pyCGM/SampleData/Test_Files/Static_trial.c3d",
+        &[],
+    ),
+    (
+        "pyCGM Sample_2 RoboStatic (static)",
+        Some("pyCGM/SampleData/Sample_2/RoboStatic.c3d"),
+        "pyCGM/SampleData/Sample_2/RoboStatic.c3d",
+        &[],
+    ),
+    (
+        "BTKData FunctionalStatic (static)",
+        Some("BTKData/Input/C3DSamples/others/FunctionalStatic.c3d"),
+        "BTKData/Input/C3DSamples/others/FunctionalStatic.c3d",
+        &["FlatFoot=1"],
+    ),
     // VCM era (parameters in degrees in a group named after the subject; 25 mm markers).
     (
         "c3d.org sample11 2198928",

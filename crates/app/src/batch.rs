@@ -387,12 +387,13 @@ pub fn fit_one(
         trial: input.display().to_string(),
         ..opts.request.clone()
     };
-    let mut fitted = crate::pipeline::run_trial(
+    let mut fitted = crate::pipeline::run_trial_with(
         &req,
         model.clone(),
         opts.map.as_ref(),
         rec.trial,
         opts.static_trial.clone(),
+        rec.c3d.as_ref(),
     )?;
     fitted.read_warnings = rec.warnings;
     let written = crate::pipeline::write_outputs(out, &fitted).map_err(|e| TrialError::Write {

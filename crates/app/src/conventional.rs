@@ -453,7 +453,34 @@ pub fn run(
     };
     sub.inter_asis_m = Some(inter_asis);
     let geo = CgmGeometry::new(&sub, &def.hip, inter_asis);
-    let run = cgm::run_trial(&trial, &mk, &sub, &geo, FootMode::Offsets(offsets), false);
+    // The static trial itself: its own outputs as Plug-in Gait's static processing makes them
+    // (the foot from toe to heel, the progression frame from the pelvis's facing).
+    let is_static = static_trial
+        .as_ref()
+        .is_some_and(|(st, _)| same_file(&st.source, &file));
+    let (mode, standing) = if is_static {
+        notes.push("conventional model: the trial is the static trial: its outputs are Plug-in Gait's static processing's (the foot from the toe to the heel marker)".into());
+        (
+            FootMode::Static {
+                flat_foot: [flat; 2],
+                output: true,
+            },
+            true,
+        )
+    } else {
+        (FootMode::Offsets(offsets), false)
+    };
+    let run = cgm::run_trial(&trial, &mk, &sub, &geo, mode, standing);
+    if let Some(md) = implied_marker_diameter(&trial, &mk, &sub) {
+        if (md - sub.marker_diameter_m).abs() > 5e-4 {
+            notes.push(format!(
+                "conventional model: Vicon's femur origin (LFEO/RFEO) in {file} lies where a marker diameter of {:.1} mm puts the knee centre, this fit used {:.1} mm: if the file's own processing is to be reproduced, give --subject-param MarkerDiameter={:.1}",
+                md * 1e3,
+                sub.marker_diameter_m * 1e3,
+                md * 1e3
+            ));
+        }
+    }
     let seq = match req.angles {
         linkfit_data::AngleSequence::Xyz => Sequence::Xyz,
         linkfit_data::AngleSequence::Isb => Sequence::Zxy,
@@ -521,6 +548,37 @@ fn pig_moments(
             .collect();
     }
     out
+}
+
+/// The marker diameter (m) that Vicon's own femur origins (`LFEO`, `RFEO`: its knee centres)
+/// stored in `trial` imply: `2·|FEO − KNE| − knee width` (the chord keeps the centre at
+/// (width + diameter) / 2 from the marker); the median over frames and sides, `None` without
+/// them.
+fn implied_marker_diameter(trial: &Trial, mk: &cgm::CgmMarkers, sub: &CgmSubject) -> Option<f64> {
+    let mut v = Vec::new();
+    for (i, side) in ["L", "R"].iter().enumerate() {
+        let Some(feo) = cgm::find_marker(trial.markers.labels(), &format!("{side}FEO")) else {
+            continue;
+        };
+        for t in 0..trial.n_frames() {
+            if let (Some(a), Some(b)) =
+                (trial.markers.get(t, feo), trial.markers.get(t, mk.knee[i]))
+            {
+                v.push(2.0 * (a - b).norm() - sub.knee_width_m[i]);
+            }
+        }
+    }
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    Some(v[v.len() / 2])
+}
+
+/// Whether two trial sources name the same file.
+fn same_file(a: &str, b: &str) -> bool {
+    let canon = |p: &str| std::fs::canonicalize(p).ok();
+    a == b || matches!((canon(a), canon(b)), (Some(x), Some(y)) if x == y)
 }
 
 /// Link poses, joint centres and anatomical kinematics of a run of the model, in linkfit's
