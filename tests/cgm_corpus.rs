@@ -160,7 +160,10 @@ const EXCEPTIONS: &[(&str, &str, usize, f64, &str)] = &[
     ),
 ];
 
-fn rms_table(f: &linkfit::Fitted) -> Vec<[[Option<(f64, usize)>; 3]; 5]> {
+/// Per side, per angle, per plane: (RMS in degrees, frames compared).
+type Table = Vec<[[Option<(f64, usize)>; 3]; 5]>;
+
+fn rms_table(f: &linkfit::Fitted) -> Table {
     let cg = f.conventional.as_ref().expect("conventional outputs");
     let tr = &f.trial;
     let to_deg = 1.0 / tr.units.to_metres();
@@ -220,12 +223,12 @@ fn plug_in_gait_angles_match_vicons_stored_ones_on_the_corpus() {
         req.subject_params = params.iter().map(|s| s.to_string()).collect();
         let f = pipeline::run(&req).unwrap_or_else(|e| panic!("{name}: {e}"));
         let table = rms_table(&f);
-        for s in 0..2 {
+        for (s, side_table) in table.iter().enumerate() {
             let mut row = format!("| {name} | {} |", SIDE_PREFIX[s]);
             let mut frames = 0;
             for (k, angle) in PIG_ANGLE_NAMES.iter().enumerate() {
-                for c in 0..3 {
-                    match table[s][k][c] {
+                for (c, cell) in side_table[k].iter().enumerate() {
+                    match *cell {
                         Some((rms, n)) => {
                             frames = frames.max(n);
                             row.push_str(&format!(" {rms:.4} |"));

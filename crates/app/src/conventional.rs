@@ -124,12 +124,10 @@ pub fn c3d_measurements(params: &Parameters, file: &str) -> (Measurements, &'sta
     } else if software.contains("workstation")
         || value("Marker Diameter").is_some()
         || group != "PROCESSING"
-    {
-        "deg"
-    } else if angle_names
-        .iter()
-        .filter_map(|n| value(n))
-        .any(|v| v.abs() > std::f64::consts::FRAC_PI_2)
+        || angle_names
+            .iter()
+            .filter_map(|n| value(n))
+            .any(|v| v.abs() > std::f64::consts::FRAC_PI_2)
     {
         "deg"
     } else {
@@ -224,19 +222,33 @@ fn missing_list(m: &[cgm::MissingMarker], static_trial: bool) -> String {
     )
 }
 
-/// Fits `trial` (labels renamed, conditioned) with the conventional model `model` (its
-/// [`Model::conventional`] is `def`). `params` is the trial's C3D parameter section;
-/// `static_trial` the static trial (conditioned) with its own.
+/// What [`run`] fits: the trial and the static trial as the pipeline prepared them.
+pub struct Inputs<'a> {
+    /// The trial, labels renamed and conditioned.
+    pub trial: Trial,
+    /// The trial's C3D parameter section.
+    pub params: Option<&'a Parameters>,
+    /// The static trial (conditioned) with its C3D parameter section.
+    pub static_trial: Option<(Trial, Option<Parameters>)>,
+    /// What the conditioning found in the trial.
+    pub conditioning: linkfit_core::condition::ConditionReport,
+}
+
+/// Fits the trial of `inputs` with the conventional model `model` (its
+/// [`Model::conventional`] is `def`), adding to `notes`.
 pub fn run(
     req: &FitRequest,
     model: Model,
     def: &ConventionalDef,
-    trial: Trial,
-    params: Option<&Parameters>,
-    static_trial: Option<(Trial, Option<Parameters>)>,
+    inputs: Inputs<'_>,
     mut notes: Vec<String>,
-    conditioning: linkfit_core::condition::ConditionReport,
 ) -> Result<Fitted, PipelineError> {
+    let Inputs {
+        trial,
+        params,
+        static_trial,
+        conditioning,
+    } = inputs;
     use linkfit_data::SolverChoice;
     if req.solver == SolverChoice::Global || req.compare_solvers {
         return Err(ConventionalError::Unsupported(format!(
@@ -531,8 +543,8 @@ pub fn run(
 fn pig_moments(
     dy: &linkfit_core::dynamics::Dynamics,
     run: &cgm::CgmTrial,
-) -> [[Vec<Option<[f64; 3]>>; 3]; 2] {
-    let mut out: [[Vec<Option<[f64; 3]>>; 3]; 2] = Default::default();
+) -> [[cgm::PigSeries; 3]; 2] {
+    let mut out: [[cgm::PigSeries; 3]; 2] = Default::default();
     for (ji, j) in dy.joints.iter().enumerate().take(6) {
         let (side, k) = (ji / 3, ji % 3);
         out[side][k] = j
@@ -598,7 +610,7 @@ pub fn as_fit(
             rotation: cgm::to_design_axes(&p.rotation, foot),
         })
     };
-    let mut links: Vec<Vec<Option<Pose>>> = vec![Vec::with_capacity(n); 7];
+    let mut links: Vec<Vec<Option<Pose>>> = (0..7).map(|_| Vec::with_capacity(n)).collect();
     for f in &run.frames {
         links[0].push(f.pelvis.map(|p| Pose {
             origin: p.origin,

@@ -301,7 +301,13 @@ pub fn run_trial_full(
             }
             None => None,
         };
-        return crate::conventional::run(req, model, &def, trial, c3d, st, notes, conditioning);
+        let inputs = crate::conventional::Inputs {
+            trial,
+            params: c3d,
+            static_trial: st,
+            conditioning,
+        };
+        return crate::conventional::run(req, model, &def, inputs, notes);
     }
     let mut static_for_markers: Option<Trial> = None;
     if req.marker_positions == MarkerSource::Static && static_trial.is_none() {

@@ -41,6 +41,7 @@ fn describe(m: &Model) -> String {
             .map(|p| format!(" (child of {})", m.segments[p].name))
             .unwrap_or_else(|| " (root)".into());
         let frame = match &s.frame {
+            _ if m.conventional.is_some() => "recipe (conventional model)".into(),
             FrameMethod::Triad(p) => format!("triad {}, {}, {}", p[0], p[1], p[2]),
             FrameMethod::Cluster => "cluster".into(),
         };

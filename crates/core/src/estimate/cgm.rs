@@ -607,6 +607,9 @@ pub fn calibrate(
     })
 }
 
+/// A series of Plug-in Gait triples (X, Y, Z) over a trial's frames, `None` where missing.
+pub type PigSeries = Vec<Option<[f64; 3]>>;
+
 /// The five Plug-in Gait angle points of a side, in the order of [`PIG_ANGLE_NAMES`].
 pub const PIG_ANGLE_NAMES: [&str; 5] = [
     "PelvisAngles",
@@ -880,7 +883,7 @@ pub struct CgmTrial {
     pub progression: Matrix3<f64>,
     /// Per side `[left, right]`, per angle of [`PIG_ANGLE_NAMES`], per frame: the angles as
     /// Plug-in Gait stores them (degrees, wrapped for continuity).
-    pub angles_deg: [[Vec<Option<[f64; 3]>>; 5]; 2],
+    pub angles_deg: [[PigSeries; 5]; 2],
 }
 
 /// The model on every frame of `trial` (positions in metres): the frames of [`cgm_frame`], the
@@ -917,7 +920,7 @@ pub fn run_trial(
         })
         .collect();
     let rg = progression_frame(&lasi, &facing, standing);
-    let mut angles_deg: [[Vec<Option<[f64; 3]>>; 5]; 2] = Default::default();
+    let mut angles_deg: [[PigSeries; 5]; 2] = Default::default();
     for side in angles_deg.iter_mut() {
         for a in side.iter_mut() {
             *a = Vec::with_capacity(frames.len());
@@ -984,7 +987,7 @@ pub struct CgmOutput {
     pub flat_foot: bool,
     /// With inverse dynamics, per side and joint `[hip, knee, ankle]`, per frame, the net
     /// joint moments as Plug-in Gait stores them ([`pig_moment`]; N·m/kg).
-    pub moments: Option<[[Vec<Option<[f64; 3]>>; 3]; 2]>,
+    pub moments: Option<[[PigSeries; 3]; 2]>,
 }
 
 /// The moment (N·m) `m_lab` on the distal segment about the joint centre, in the lab frame,

@@ -286,3 +286,34 @@ pub(crate) fn to_toml(name: &str, description: &str, def: &ConventionalDef) -> S
     })
     .unwrap_or_default()
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::model::file::from_toml_str;
+    use std::path::Path;
+
+    fn load(text: &str) -> Result<crate::model::Model, String> {
+        from_toml_str(text, Path::new("m.toml")).map_err(|e| e.to_string())
+    }
+
+    #[test]
+    fn a_conventional_file_makes_its_segments_and_checks_its_table() {
+        let m = load("name = \"x\"\n[conventional]\nrecipe = \"cgm1\"\n[conventional.markers]\nSACR = \"S1\"\n").unwrap();
+        assert_eq!(m.segments.len(), 7);
+        assert_eq!(m.joints.len(), 6);
+        assert!(m.segments[0].markers.contains(&"S1".to_string()));
+        assert_eq!(m.joints[4].name, "r_knee");
+        let def = m.conventional.as_ref().unwrap();
+        assert_eq!(def.marker_diameter_mm, 14.0);
+        assert_eq!(def.hip.beta_rad, 0.314);
+        let e = load("name = \"x\"\n[conventional]\nrecipe = \"cgm1\"\n[conventional.markers]\nSACRUM = \"S1\"\n").unwrap_err();
+        assert!(e.contains("unknown role \"SACRUM\""), "{e}");
+        let e = load("name = \"x\"\n[conventional]\nrecipe = \"cgm2\"\n").unwrap_err();
+        assert!(e.contains("cgm2") || e.contains("recipe"), "{e}");
+        let e = load("name = \"x\"\n[[segment]]\nname = \"a\"\nmarkers = [\"A\", \"B\", \"C\"]\nframe = \"cluster\"\n[conventional]\nrecipe = \"cgm1\"\n").unwrap_err();
+        assert!(e.contains("declares no [[segment]]"), "{e}");
+        let e = load("name = \"x\"\n[conventional]\nrecipe = \"cgm1\"\nmarker_diameter_mm = -3\n")
+            .unwrap_err();
+        assert!(e.contains("marker_diameter_mm"), "{e}");
+    }
+}

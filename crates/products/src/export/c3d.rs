@@ -151,10 +151,9 @@ pub fn add_pig_points(out: &mut Trial, cg: &CgmOutput) -> Result<(), String> {
         }
         out.markers.push_marker(name, &v).map_err(|e| e.to_string())
     };
-    let centres: [(
-        &str,
-        fn(&linkfit_core::estimate::cgm::CgmFrame, usize) -> Option<nalgebra::Vector3<f64>>,
-    ); 3] = [
+    type Centre =
+        fn(&linkfit_core::estimate::cgm::CgmFrame, usize) -> Option<nalgebra::Vector3<f64>>;
+    let centres: [(&str, Centre); 3] = [
         ("HJC", |f, i| f.hjc[i]),
         ("KJC", |f, i| f.kjc[i]),
         ("AJC", |f, i| f.ajc[i]),
