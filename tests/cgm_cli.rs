@@ -231,10 +231,8 @@ fn no_static_trial_and_no_offsets_is_a_clear_error() {
     ]);
     let err = String::from_utf8_lossy(&run.stderr);
     assert!(!run.status.success());
-    assert!(
-        err.contains("needs a static trial (--static FILE)"),
-        "{err}"
-    );
+    assert!(err.contains("needs a static trial"), "{err}");
+    assert!(err.contains("--static TRIAL"), "{err}");
     assert!(err.contains("no-offsets.c3d"), "{err}");
     // With the offsets given, it fits.
     let run = linkfit(&[

@@ -32,6 +32,10 @@ use nalgebra::Vector3;
 
 use crate::pipeline::{Fitted, PipelineError};
 
+/// How the note begins that a file's own knee centres imply another marker diameter than the
+/// fit's (the command line adds the flag that gives it).
+pub const NOTE_MARKER_DIAMETER: &str = "conventional model: Vicon's femur origin (LFEO/RFEO) in";
+
 /// Why a conventional model could not be fitted.
 #[derive(Debug, thiserror::Error)]
 pub enum ConventionalError {
@@ -44,7 +48,7 @@ pub enum ConventionalError {
         list: String,
     },
     /// Measurements nobody gave.
-    #[error("the conventional gait model needs {list}; none of the files gives it (C3D PROCESSING): give it as --subject-param NAME=VALUE (lengths in mm)")]
+    #[error("the conventional gait model needs {list}; none of the files gives it (C3D PROCESSING): give it as a subject measurement (lengths in mm)")]
     MissingMeasurements {
         /// Each measurement and what it is needed for.
         list: String,
@@ -53,7 +57,7 @@ pub enum ConventionalError {
     #[error(transparent)]
     Param(#[from] linkfit_data::model::measurements::MeasurementError),
     /// The static trial and the trial disagree: another subject's static?
-    #[error("the static trial {static_file} does not look like the same subject as {file}: {what}. Use the subject's own static trial (or, if the files are right, give the measurement with --subject-param)")]
+    #[error("the static trial {static_file} does not look like the same subject as {file}: {what}. Use the subject's own static trial (or, if the files are right, give the measurement as a subject measurement)")]
     SubjectMismatch {
         /// The static trial.
         static_file: String,
@@ -63,7 +67,7 @@ pub enum ConventionalError {
         what: String,
     },
     /// No static trial and no foot offsets.
-    #[error("{file}: the conventional gait model needs a static trial (--static FILE) to calibrate the foot offsets (LStaticPlantFlex, RStaticPlantFlex, LStaticRotOff, RStaticRotOff), and the trial's PROCESSING does not hold them; give the static trial (or the offsets with --subject-param, in degrees)")]
+    #[error("{file}: the conventional gait model needs a static trial to calibrate the foot offsets (LStaticPlantFlex, RStaticPlantFlex, LStaticRotOff, RStaticRotOff), and the trial's PROCESSING does not hold them; give the static trial (or the offsets as subject measurements, in degrees)")]
     NoStatic {
         /// The trial.
         file: String,
@@ -217,7 +221,7 @@ fn missing_list(m: &[cgm::MissingMarker], static_trial: bool) -> String {
         "the trial lacks Plug-in Gait markers"
     };
     format!(
-        "{head}: {} (label it so, or map the lab's label to it with --map)",
+        "{head}: {} (label it so, or map the lab's label to it with a label map)",
         what.join("; ")
     )
 }
@@ -252,7 +256,7 @@ pub fn run(
     use linkfit_data::SolverChoice;
     if req.solver == SolverChoice::Global || req.compare_solvers {
         return Err(ConventionalError::Unsupported(format!(
-            "model {}: a conventional model places its segments from the markers of each frame; the global solver does not apply to it (leave out --solver global and --compare-solvers)",
+            "model {}: a conventional model places its segments from the markers of each frame; the global solver does not apply to it",
             model.name
         ))
         .into());
@@ -486,7 +490,7 @@ pub fn run(
     if let Some(md) = implied_marker_diameter(&trial, &mk, &sub) {
         if (md - sub.marker_diameter_m).abs() > 5e-4 {
             notes.push(format!(
-                "conventional model: Vicon's femur origin (LFEO/RFEO) in {file} lies where a marker diameter of {:.1} mm puts the knee centre, this fit used {:.1} mm: if the file's own processing is to be reproduced, give --subject-param MarkerDiameter={:.1}",
+                "{NOTE_MARKER_DIAMETER} {file} lies where a marker diameter of {:.1} mm puts the knee centre, this fit used {:.1} mm: to reproduce the file's own processing, give the measurement MarkerDiameter = {:.1} mm",
                 md * 1e3,
                 sub.marker_diameter_m * 1e3,
                 md * 1e3

@@ -5,6 +5,7 @@
 use std::error::Error;
 
 use linkfit::batch::{BatchError, TrialError};
+use linkfit::conventional::ConventionalError;
 use linkfit::dynamics::{DynamicsError, PlateError};
 use linkfit::estimate::{AnatomyError, CalibrationError, FitError, Warning};
 use linkfit::pipeline::{PipelineError, NOTE_DYNAMICS_UNFILTERED};
@@ -25,6 +26,9 @@ pub fn for_warning(w: &Warning) -> Option<String> {
 
 /// The flag that helps with a note of a fit, if one does.
 pub fn for_note(note: &str) -> Option<String> {
+    if note.starts_with(linkfit::conventional::NOTE_MARKER_DIAMETER) {
+        return Some("--subject-param MarkerDiameter=MM".into());
+    }
     (note == NOTE_DYNAMICS_UNFILTERED).then(|| "--lowpass HZ".into())
 }
 
@@ -82,8 +86,29 @@ fn pipeline(e: &PipelineError) -> Option<String> {
         PipelineError::Calibration(e) => calibration(e),
         PipelineError::Dynamics(e) => dynamics(e),
         PipelineError::StaticMarkersWithoutStatic => Some("--static TRIAL".into()),
+        PipelineError::Conventional(e) => conventional(e),
         _ => None,
     }
+}
+
+fn conventional(e: &ConventionalError) -> Option<String> {
+    Some(
+        match e {
+            ConventionalError::MissingMarkers { .. } => "--map FILE",
+            ConventionalError::MissingMeasurements { .. } => {
+                "--subject-param NAME=VALUE, lengths in mm"
+            }
+            ConventionalError::SubjectMismatch { .. } => {
+                "--static TRIAL of the same subject, or --subject-param NAME=VALUE"
+            }
+            ConventionalError::NoStatic { .. } => {
+                "--static TRIAL, or --subject-param LStaticPlantFlex=DEG and the others"
+            }
+            ConventionalError::Unsupported(_) => "leave out --solver global and --compare-solvers",
+            ConventionalError::Param(_) | ConventionalError::Calibration { .. } => return None,
+        }
+        .into(),
+    )
 }
 
 fn fit(e: &FitError) -> Option<String> {

@@ -958,15 +958,11 @@ pub fn kinematics(
     foot: FootMode,
 ) -> Vec<CgmFrame> {
     use rayon::prelude::*;
-    let n = trial.n_frames();
-    let mut out = vec![CgmFrame::default(); n];
-    out.par_chunks_mut(4096).enumerate().for_each(|(c, chunk)| {
-        for (k, f) in chunk.iter_mut().enumerate() {
-            let t = c * 4096 + k;
-            *f = cgm_frame(|i| trial.markers.get(t, i), mk, sub, geo, foot);
-        }
-    });
-    out
+    (0..trial.n_frames())
+        .into_par_iter()
+        .with_min_len(4096)
+        .map(|t| cgm_frame(|i| trial.markers.get(t, i), mk, sub, geo, foot))
+        .collect()
 }
 
 /// What a fit with the conventional model found beyond linkfit's own outputs: Plug-in Gait's

@@ -182,7 +182,7 @@ pub enum Source {
 impl std::fmt::Display for Source {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            Source::Given => f.write_str("given (--subject-param)"),
+            Source::Given => f.write_str("given with the request"),
             Source::File { file, group } => write!(f, "{file} ({group})"),
             Source::Calibrated(s) => write!(f, "static calibration of {s}"),
         }
