@@ -1,5 +1,5 @@
 //! Step 3 on simulated trials: the anatomical frames and joint angles of `paper-right-leg`
-//! equal those computed directly from the true landmarks and joint centres by DESIGN.md's
+//! equal those computed directly from the true landmarks and joint centres by docs/method.md's
 //! table, within 1e-6 rad, under several lab orientations; the Harrington regression finds the
 //! simulator's (Harrington-placed) hip; degenerate and invalid definitions are named errors.
 

@@ -205,7 +205,7 @@ fn inspect_text_and_gaps_of_a_written_file() {
     );
     assert_eq!(
         (&m[0]["first_valid"], &m[0]["last_valid"]),
-        (&Value::from(2), &Value::from(9))
+        (&Value::from(103), &Value::from(110))
     );
     assert_eq!(m[1]["valid_frames"], 0);
     assert_eq!(m[1]["first_valid"], Value::Null);
@@ -370,10 +370,7 @@ fn errors_are_clear_and_exit_1_or_2() {
     std::fs::write(&txt, "hello").unwrap();
     let (code, _, err) = linkfit(&["inspect", s(&txt)]);
     assert_eq!(code, 1);
-    assert!(
-        err.contains("notes.txt: unknown file type \"txt\""),
-        "{err}"
-    );
+    assert!(err.contains("notes.txt: not a trial file"), "{err}");
     let trc = dir.join("a.trc");
     std::fs::write(
         &trc,

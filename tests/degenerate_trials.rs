@@ -1141,8 +1141,8 @@ fn extreme_options_end_in_a_named_error_or_finite_outputs() {
         .map(|a| a.to_string())
         .collect()
     };
-    for v in ["NaN", "-1", "0", "1e300", "inf"] {
-        runs.push(skin(&["--amplitude", v]));
+    for v in ["NaN", "-1", "0", "1e300", "inf", "50", "51"] {
+        runs.push(skin(&["--amplitude-mm", v]));
     }
     for v in ["0", "-1", "NaN", "49.99", "50", "1e9"] {
         runs.push(skin(&["--frequency", v]));

@@ -166,7 +166,7 @@ fn mot_parses_as_opensim_storage_with_the_fit_angles() {
 #[test]
 fn mot_of_step3_has_the_clinical_angles_of_the_kinematics_and_the_truth() {
     // Rigid markers without noise, the lab turned: the anatomical frames of Step 3 are those of
-    // DESIGN.md's table over the true landmarks and joint centres.
+    // docs/method.md's table over the true landmarks and joint centres.
     let sim = simulate(&SimOptions {
         frames: 600,
         yaw_deg: 40.0,

@@ -66,7 +66,7 @@ fn rigid_markers_global_equals_truth_and_chain() {
 }
 
 /// Worst posture error (rad) of the fit's anatomical frames and worst joint-angle error (rad,
-/// x-y-z) against DESIGN.md's table built from the true landmarks and centres.
+/// x-y-z) against docs/method.md's table built from the true landmarks and centres.
 fn anatomical_errors(sim: &Simulation, f: &Fit) -> (f64, f64) {
     let model = builtin::paper_right_leg();
     let k = anatomical_kinematics(&sim.trial, &model, f, &AnatomyOptions::default()).unwrap();
@@ -93,7 +93,7 @@ fn anatomical_errors(sim: &Simulation, f: &Fit) -> (f64, f64) {
     (wf, wa)
 }
 
-/// DESIGN.md's anatomical frames from the true landmarks and joint centres in frame t, and the
+/// docs/method.md's anatomical frames from the true landmarks and joint centres in frame t, and the
 /// true centres.
 fn truth_frames(sim: &Simulation, t: usize) -> ([common::Frame; 4], [Vector3<f64>; 3]) {
     let truth = &sim.truth;

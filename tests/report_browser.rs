@@ -104,6 +104,7 @@ fn synthetic_leg(frames: usize, rate: f64) -> ReportData {
                 2 => Some(0.40),
                 _ => None,
             },
+            warnings: Vec::new(),
         })
         .collect();
     d.joints = (0..3)

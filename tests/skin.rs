@@ -501,7 +501,7 @@ fn qualisys() -> Option<(Trial, Model)> {
     Some((trial, m))
 }
 
-/// The thigh's anatomical frame of DESIGN.md (Step 3) per frame: origin HJC, y = unit(HJC −
+/// The thigh's anatomical frame of docs/method.md (Step 3) per frame: origin HJC, y = unit(HJC −
 /// mid(LE, ME)), z = orth(LE − ME), x = y × z, with the hip centre of the fit.
 fn thigh_anatomical_postures(trial: &Trial, m: &Model) -> Vec<Option<Matrix3<f64>>> {
     let f = fit(trial, m, &FitOptions::default()).unwrap();
@@ -533,7 +533,7 @@ fn qualisys_thigh_beside_the_paper() {
     let local = locals[thigh];
     assert_eq!(local.kind, LocalFrameKind::Anatomical);
     let a = analyse(&trial, "thigh", &def, &local, &SkinOptions::default()).unwrap();
-    // ...agree with the thigh frame of DESIGN.md built here from HJC, LE and ME per frame.
+    // ...agree with the thigh frame of docs/method.md built here from HJC, LE and ME per frame.
     let own = local_matching(&trial, &def, &thigh_anatomical_postures(&trial, &m));
     let b = analyse(&trial, "thigh", &def, &own, &SkinOptions::default()).unwrap();
     for (ca, cb) in a.cells.iter().zip(&b.cells) {
@@ -690,7 +690,7 @@ fn the_command_names_what_is_wrong() {
             "\"TT\" is not on segment thigh",
         ),
         (
-            vec!["--segment", "thigh", "--amplitude", "-0.01"],
+            vec!["--segment", "thigh", "--amplitude-mm", "-10"],
             "amplitude",
         ),
         (

@@ -1,6 +1,6 @@
 //! Static calibration (CAST): landmarks calibrated in one trial and reconstructed in another
 //! from the segment's markers. On simulated trials the reconstructed landmarks are the true
-//! ones and the angles equal DESIGN.md's table from the truth; gaps leave frames missing with a
+//! ones and the angles equal docs/method.md's table from the truth; gaps leave frames missing with a
 //! reason; bad input is a named error. On sample_26 (Standing_Hybrid -> Walking_Hybrid) and the
 //! Innovative Sports Training pair, landmarks are reconstructed and angles produced.
 

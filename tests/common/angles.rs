@@ -1,5 +1,5 @@
 //! Joint angles computed by the tests themselves, from the closed forms of the two Euler
-//! sequences and from the clinical sign table of DESIGN.md and the README — never by the
+//! sequences and from the clinical sign table of docs/method.md and the README — never by the
 //! library's `EulerAngles::of` or `clinical_angles`, so that a convention error there shows.
 //!
 //! `Rx(φ) Ry(θ) Rz(ψ)` multiplied out is

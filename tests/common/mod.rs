@@ -1,7 +1,7 @@
 //! Shared helpers of the tests: what a test needs and how it skips without it ([`need`]: the
 //! shared recordings through `LINKFIT_DATA`, Chromium, Python's opensim), headless Chromium
 //! ([`chromium`]), a deterministic random generator ([`lcg`]), and for the Step-3 tests the
-//! anatomical frames of DESIGN.md's table computed directly from true landmark positions and
+//! anatomical frames of docs/method.md's table computed directly from true landmark positions and
 //! joint centres.
 
 #![allow(dead_code)]
@@ -40,7 +40,7 @@ pub fn rotation_angle(a: &Matrix3<f64>, b: &Matrix3<f64>) -> f64 {
     ((r.trace() - 1.0) / 2.0).clamp(-1.0, 1.0).acos()
 }
 
-/// DESIGN.md's table over points given by `p(name)`: pelvis, thigh, shank, foot.
+/// docs/method.md's table over points given by `p(name)`: pelvis, thigh, shank, foot.
 pub fn table_frames(
     p: &dyn Fn(&str) -> Vector3<f64>,
     hjc: Vector3<f64>,

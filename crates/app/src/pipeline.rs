@@ -212,10 +212,24 @@ pub fn run(req: &FitRequest) -> Result<FittedTrial, PipelineError> {
         rec.c3d.as_ref(),
     )?;
     fitted.read_warnings = rec.warnings;
+    fitted.input_files = input_files(req)?;
     Ok(FittedTrial {
         fitted,
         c3d_parameters: rec.c3d,
     })
+}
+
+/// The size and SHA-256 of the request's trial and static trial, for
+/// [`Fitted::input_files`].
+pub fn input_files(req: &FitRequest) -> Result<Vec<linkfit_data::InputFile>, linkfit_io::Error> {
+    let mut files = vec![linkfit_io::digest::input_file(
+        "trial",
+        Path::new(&req.trial),
+    )?];
+    if let Some(s) = &req.static_trial {
+        files.push(linkfit_io::digest::input_file("static", Path::new(s))?);
+    }
+    Ok(files)
 }
 
 /// Fits an already-read trial (and static trial) with an already-loaded model: the part of
@@ -246,7 +260,7 @@ pub fn run_trial_with(
     if let Some(st) = &static_trial {
         check_range(st)?;
     }
-    linkfit_data::model::labels::apply(&mut trial, &model, map)?;
+    let relabel = linkfit_data::model::labels::apply(&mut trial, &model, map)?;
     // Gap detection always; exact (0, 0, 0) samples are occlusions in some exporters' files,
     // never data; filling and filtering when asked.
     let copts = ConditionOptions {
@@ -399,6 +413,8 @@ pub fn run_trial_with(
         notes,
         dynamics,
         read_warnings: Vec::new(),
+        renamed_labels: relabel.renamed,
+        input_files: Vec::new(),
     })
 }
 
@@ -412,6 +428,8 @@ pub fn write_outputs(dir: &Path, f: &Fitted) -> Result<Vec<PathBuf>, linkfit_io:
         dynamics: f.dynamics.as_ref().map(|d| (&f.model, d)),
         input: Some(&input),
         read_warnings: &f.read_warnings,
+        renamed_labels: &f.renamed_labels,
+        input_files: &f.input_files,
         solver: Some((f.request.solver, f.global.as_ref())),
         compared: f.compared.as_ref().map(|c| (c.solver, &c.fit)),
     };

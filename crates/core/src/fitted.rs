@@ -36,6 +36,11 @@ pub struct Fitted {
     /// frame count taken from another parameter... (`linkfit_io::Recording::warnings`); empty
     /// for a trial made in memory. `summary.json` lists them first under `warnings`.
     pub read_warnings: Vec<String>,
+    /// `(file label, model marker)` for every label renamed to the model's names (by the label
+    /// map, the built-in IOR names, or a stripped `Subject:` prefix).
+    pub renamed_labels: Vec<(String, String)>,
+    /// The files read, with their size and SHA-256 (empty for a trial made in memory).
+    pub input_files: Vec<linkfit_data::InputFile>,
 }
 
 /// The other solver's result on the same trial (`--compare-solvers`).

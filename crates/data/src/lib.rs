@@ -12,11 +12,12 @@
 pub mod loads;
 pub mod model;
 pub mod request;
+pub mod suggest;
 pub mod trial;
 
 pub use model::Model;
 pub use request::{
-    AngleSequence, DynamicsRequest, FitRequest, MarkerSource, MomentFrame, PlateAssignment,
-    SolverChoice,
+    AngleSequence, DynamicsRequest, FitRequest, InputFile, MarkerSource, MomentFrame,
+    PlateAssignment, SolverChoice,
 };
 pub use trial::{Markers, Trial};

@@ -222,3 +222,17 @@ impl FitRequest {
         }
     }
 }
+
+/// A file a fit read, as `summary.json` records it (`input_files`): enough to tell later that
+/// it was replaced, even by a trial of the same length.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct InputFile {
+    /// What the file was to the fit: `"trial"` or `"static"`.
+    pub role: String,
+    /// Its path, as given.
+    pub path: String,
+    /// Its size, bytes.
+    pub bytes: u64,
+    /// The SHA-256 of its content, lower-case hexadecimal (what `sha256sum` prints).
+    pub sha256: String,
+}

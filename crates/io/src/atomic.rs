@@ -22,7 +22,14 @@ where
 {
     let (tmp, file) = match create_temp(path) {
         Ok(t) => t,
-        Err(e) => return Err(Error::new(path, ErrorKind::Os(e))),
+        Err(e) => {
+            let dir = path.parent().filter(|d| !d.as_os_str().is_empty());
+            if let Some(d) = dir.filter(|d| e.kind() == std::io::ErrorKind::NotFound && !d.exists())
+            {
+                return Err(Error::new(path, ErrorKind::NoFolder(d.to_path_buf())));
+            }
+            return Err(Error::new(path, ErrorKind::Os(e)));
+        }
     };
     let result = (|| -> std::io::Result<()> {
         let mut w = BufWriter::with_capacity(1 << 20, file);

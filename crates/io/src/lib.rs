@@ -11,8 +11,10 @@
 pub mod atomic;
 pub mod c3d;
 pub mod csv;
+pub mod digest;
 pub mod grf;
 pub mod number;
+pub mod sniff;
 pub mod trc;
 
 use std::path::{Path, PathBuf};
@@ -43,6 +45,40 @@ pub enum ErrorKind {
     /// The trial cannot be written in this format (e.g. no frames, a bad rate).
     #[error("cannot write: {0}")]
     Unwritable(String),
+    /// The file is not in the format its extension names: what it looks like instead.
+    #[error("{}", wrong_format(expected, found))]
+    WrongFormat {
+        /// The format the extension names ("C3D", "TRC").
+        expected: &'static str,
+        /// What the file's first bytes look like.
+        found: sniff::Content,
+    },
+    /// A folder given as a fit's output folder holds no `summary.json` (or does not exist).
+    #[error("not a linkfit output folder (it holds no summary.json): fit a trial into it first")]
+    NotAnOutputFolder,
+    /// The folder a file is to be written in does not exist.
+    #[error("the folder {} does not exist (create it first, or write somewhere else)", .0.display())]
+    NoFolder(PathBuf),
+}
+
+/// "not a C3D file (it starts like a PNG image)"; for a trial of the other format, the rename
+/// that fixes it.
+fn wrong_format(expected: &str, found: &sniff::Content) -> String {
+    use sniff::Content;
+    match found {
+        Content::C3d(_) if expected != "C3D" => format!(
+            "not a {expected} file: it looks like {} (rename it .c3d)",
+            found.describe()
+        ),
+        Content::Trc if expected != "TRC" => format!(
+            "not a {expected} file: it looks like {} (rename it .trc)",
+            found.describe()
+        ),
+        _ => format!(
+            "not a {expected} file (it starts like {})",
+            found.describe()
+        ),
+    }
 }
 
 /// An I/O error naming the file it concerns.

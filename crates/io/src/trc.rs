@@ -590,6 +590,22 @@ impl<'a> Parser<'a> {
         if bytes.iter().all(|b| b.is_ascii_whitespace()) {
             return Err(Error::malformed(self.path, "empty file"));
         }
+        // Not text at all (a C3D renamed .trc, an image...): say what it looks like, never
+        // print its bytes.
+        match crate::sniff::sniff(&bytes[..bytes.len().min(1 << 17)]) {
+            found @ (crate::sniff::Content::C3d(_)
+            | crate::sniff::Content::Known(_)
+            | crate::sniff::Content::Binary(_)) => {
+                return Err(Error::new(
+                    self.path,
+                    ErrorKind::WrongFormat {
+                        expected: "TRC",
+                        found,
+                    },
+                ))
+            }
+            _ => {}
+        }
         let eol = if bytes.contains(&b'\n') { b'\n' } else { b'\r' };
         let mut lines = Lines {
             rest: bytes,

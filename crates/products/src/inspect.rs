@@ -73,10 +73,11 @@ pub struct MarkerSummary {
     pub gaps: usize,
     /// Frames in the longest gap (0 without gaps).
     pub longest_gap: usize,
-    /// 0-based index of the first frame with a sample, `None` if never present.
-    pub first_valid: Option<usize>,
-    /// 0-based index of the last frame with a sample, `None` if never present.
-    pub last_valid: Option<usize>,
+    /// The first frame with a sample, numbered as the file numbers its frames (from its
+    /// first frame, as every output of linkfit does); `None` if never present.
+    pub first_valid: Option<u64>,
+    /// The last frame with a sample, numbered as the file does; `None` if never present.
+    pub last_valid: Option<u64>,
 }
 
 /// Analog data at a glance.
@@ -154,8 +155,8 @@ fn inspect_with(trial: &Trial, zeros_as_missing: bool) -> (Inspection, usize) {
             valid_frames: p.valid,
             gaps: p.gaps,
             longest_gap: p.longest_gap,
-            first_valid: p.first,
-            last_valid: p.last,
+            first_valid: p.first.map(|f| u64::from(trial.first_frame) + f as u64),
+            last_valid: p.last.map(|f| u64::from(trial.first_frame) + f as u64),
         })
         .collect();
     let inspection = Inspection {
@@ -326,8 +327,8 @@ fn format_name(f: Format) -> &'static str {
     }
 }
 
-/// The aligned-table text form. Unlike the JSON's 0-based `first_valid` / `last_valid`, the
-/// table's `first` and `last` columns are frame numbers as the file counts them.
+/// The aligned-table text form; its `first` and `last` columns are frame numbers as the file
+/// counts them, as the JSON's `first_valid` / `last_valid`.
 impl fmt::Display for Inspection {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         if !self.file.is_empty() {
@@ -376,12 +377,7 @@ impl fmt::Display for Inspection {
                 } else {
                     100.0 * m.valid_frames as f64 / self.frames as f64
                 };
-                // First and last valid frames as the file numbers them.
-                let opt = |v: Option<usize>| {
-                    v.map_or("-".to_string(), |v| {
-                        (u64::from(self.first_frame) + v as u64).to_string()
-                    })
-                };
+                let opt = |v: Option<u64>| v.map_or("-".to_string(), |v| v.to_string());
                 writeln!(
                     f,
                     "  {:>w_num$}  {:<w_label$}  {:>w_frames$}  {:>6.1}  {:>4}  {:>w_frames$}  {:>w_frames$}  {:>w_frames$}",
@@ -520,7 +516,7 @@ mod tests {
         let i = inspect(&t);
         let a = &i.markers[0];
         assert_eq!((a.valid_frames, a.gaps, a.longest_gap), (4, 2, 2));
-        assert_eq!((a.first_valid, a.last_valid), (Some(2), Some(9)));
+        assert_eq!((a.first_valid, a.last_valid), (Some(7), Some(14)));
         let b = &i.markers[1];
         assert_eq!((b.valid_frames, b.gaps, b.longest_gap), (0, 0, 0));
         assert_eq!((b.first_valid, b.last_valid), (None, None));

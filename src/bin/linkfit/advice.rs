@@ -7,8 +7,26 @@ use std::error::Error;
 use linkfit::batch::{BatchError, TrialError};
 use linkfit::dynamics::{DynamicsError, PlateError};
 use linkfit::estimate::{AnatomyError, CalibrationError, FitError, Warning};
+use linkfit::model::{FileRole, ModelError};
 use linkfit::pipeline::{PipelineError, NOTE_DYNAMICS_UNFILTERED};
 use linkfit::skin::SkinError;
+
+/// The error's text: each cause of its chain once (a cause whose text an earlier one already
+/// shows is not repeated, as an OS error inside a file error).
+pub fn message(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for c in e.chain() {
+        let t = c.to_string();
+        if out.contains(&t) {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(": ");
+        }
+        out.push_str(&t);
+    }
+    out
+}
 
 /// The flag that helps with `e` (any error in its chain), if one does.
 pub fn for_error(e: &anyhow::Error) -> Option<String> {
@@ -67,7 +85,36 @@ fn of(e: &(dyn Error + 'static)) -> Option<String> {
     if let Some(e) = e.downcast_ref::<PlateError>() {
         return plate(e);
     }
+    if let Some(e) = e.downcast_ref::<ModelError>() {
+        return model(e);
+    }
+    if let Some(e) = e.downcast_ref::<linkfit::io::Error>() {
+        return match e.kind {
+            linkfit::io::ErrorKind::NotAnOutputFolder => Some(format!(
+                "`linkfit fit TRIAL --model MODEL --out {}`",
+                e.path.display()
+            )),
+            _ => None,
+        };
+    }
     None
+}
+
+fn model(e: &ModelError) -> Option<String> {
+    match e {
+        ModelError::UnknownModel(..)
+        | ModelError::Read {
+            role: FileRole::Model,
+            ..
+        } => Some("`linkfit models` lists the built-ins".into()),
+        ModelError::Read {
+            role: FileRole::LabelMap,
+            ..
+        } => Some(
+            "`linkfit inspect TRIAL` lists the trial's labels; examples/maps/ holds label maps for common marker sets".into(),
+        ),
+        _ => None,
+    }
 }
 
 /// The flag for a failed trial of a batch.
@@ -81,6 +128,7 @@ fn pipeline(e: &PipelineError) -> Option<String> {
         PipelineError::Anatomy(e) => anatomy(e),
         PipelineError::Calibration(e) => calibration(e),
         PipelineError::Dynamics(e) => dynamics(e),
+        PipelineError::Model(e) => model(e),
         PipelineError::StaticMarkersWithoutStatic => Some("--static TRIAL".into()),
         _ => None,
     }
@@ -88,7 +136,9 @@ fn pipeline(e: &PipelineError) -> Option<String> {
 
 fn fit(e: &FitError) -> Option<String> {
     match e {
-        FitError::MarkersAbsent { .. } => Some("--map FILE".into()),
+        FitError::MarkersAbsent { .. } => Some(
+            "--map FILE; `linkfit inspect TRIAL` lists the trial's labels, examples/maps/ holds label maps for common marker sets".into(),
+        ),
         _ => None,
     }
 }

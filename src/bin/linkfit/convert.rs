@@ -28,6 +28,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             args.output.display()
         );
     }
+    if let Some(dir) = args.output.parent().filter(|d| !d.as_os_str().is_empty()) {
+        if !dir.is_dir() {
+            return Err(
+                io::Error::new(&args.output, io::ErrorKind::NoFolder(dir.to_path_buf())).into(),
+            );
+        }
+    }
     if same_file(&args.input, &args.output) {
         anyhow::bail!(
             "{}: the output is the input file; refusing to overwrite it",
@@ -79,7 +86,8 @@ pub fn read_input(path: &Path) -> anyhow::Result<(Trial, Vec<String>)> {
 /// Reads a C3D or TRC file: the trial, its format's detail and the reader's warnings.
 pub fn read_recording(path: &Path) -> anyhow::Result<io::Recording> {
     check_input(path)?;
-    Ok(io::read(path)?)
+    // The reader of `linkfit fit`, so that one cause gets one message in every command.
+    Ok(linkfit::pipeline::read_recording(path)?)
 }
 
 /// Whether `a` and `b` name the same file (after resolving links; by device and inode on Unix).

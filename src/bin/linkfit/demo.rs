@@ -12,9 +12,14 @@ use linkfit::simulate::{simulate, SimOptions, Truth};
 /// Arguments of `linkfit demo`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Folder to write into (created; an earlier demo's files in it are replaced).
+    /// Folder to write into (created if needed). A folder that already holds files is
+    /// refused, as by `linkfit fit`, unless --force.
     #[arg(long, default_value = "linkfit-demo")]
     out: PathBuf,
+    /// Replace the files of an earlier run in the folder (linkfit's own outputs are removed
+    /// first; the simulated trial and its truth are overwritten).
+    #[arg(long)]
+    force: bool,
     /// Frames to simulate (300 Hz, as the paper's recordings).
     #[arg(long, default_value_t = 1200)]
     frames: usize,
@@ -42,6 +47,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         truth_per_frame: true,
         ..SimOptions::default()
     };
+    linkfit::batch::prepare_output(&args.out, &[], args.force)?;
     let sim = simulate(&opts)?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;

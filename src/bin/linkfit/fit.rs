@@ -192,8 +192,17 @@ fn run_single(
         rec.c3d.as_ref(),
     )?;
     fitted.read_warnings = rec.warnings;
+    fitted.input_files = linkfit::pipeline::input_files(&req)?;
     for w in &fitted.read_warnings {
         eprintln!("warning: {}: {w}", trial_path.display());
+    }
+    if !fitted.renamed_labels.is_empty() {
+        let pairs: Vec<String> = fitted
+            .renamed_labels
+            .iter()
+            .map(|(from, to)| format!("{from} → {to}"))
+            .collect();
+        println!("renamed labels: {}", pairs.join(", "));
     }
     let fitted = linkfit::pipeline::FittedTrial {
         fitted,

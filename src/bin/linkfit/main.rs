@@ -67,7 +67,7 @@ fn main() {
         let flag = advice::for_error(&e);
         eprintln!(
             "error: {}",
-            advice::with_flag(format!("{e:#}"), flag.as_deref())
+            advice::with_flag(advice::message(&e), flag.as_deref())
         );
         std::process::exit(1);
     }

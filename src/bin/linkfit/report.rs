@@ -28,8 +28,9 @@ pub struct Args {
 
 pub use linkfit::pipeline::{Fitted, FittedTrial};
 
-/// Redoes the fit recorded in `dir/summary.json`, checking that it still has the recorded
-/// number of frames (the trial file has not been replaced meanwhile).
+/// Redoes the fit recorded in `dir/summary.json`, checking first that the files it read are
+/// those it recorded (size and SHA-256 in `input_files`; for a folder written before those
+/// were recorded, the number of frames).
 pub fn refit(dir: &Path) -> anyhow::Result<FittedTrial> {
     refit_with(dir, false)
 }
@@ -38,13 +39,33 @@ pub fn refit(dir: &Path) -> anyhow::Result<FittedTrial> {
 pub fn refit_with(dir: &Path, compare_solvers: bool) -> anyhow::Result<FittedTrial> {
     let mut input = linkfit::output::read_input(dir)?;
     input.compare_solvers |= compare_solvers;
-    let fitted = linkfit::pipeline::run(&input)
-        .with_context(|| format!("redoing the fit recorded in {}", dir.display()))?;
     let summary = dir.join("summary.json");
     let recorded: serde_json::Value = serde_json::from_slice(
         &std::fs::read(&summary).with_context(|| format!("reading {}", summary.display()))?,
     )
     .with_context(|| format!("{} is not JSON", summary.display()))?;
+    if let Some(files) = recorded.get("input_files") {
+        let files: Vec<linkfit::request::InputFile> = serde_json::from_value(files.clone())
+            .with_context(|| format!("{}: input_files is damaged", summary.display()))?;
+        for was in &files {
+            let now = linkfit::io::digest::input_file(&was.role, std::path::Path::new(&was.path))?;
+            if now.bytes != was.bytes || now.sha256 != was.sha256 {
+                let how = if now.bytes != was.bytes {
+                    format!("{} bytes then, {} now", was.bytes, now.bytes)
+                } else {
+                    "same size, different content".into()
+                };
+                anyhow::bail!(
+                    "{}: the {} file {} changed since the fit ({how}); the outputs beside it describe the old one: run linkfit fit again",
+                    dir.display(),
+                    was.role,
+                    was.path
+                );
+            }
+        }
+    }
+    let fitted = linkfit::pipeline::run(&input)
+        .with_context(|| format!("redoing the fit recorded in {}", dir.display()))?;
     if recorded["frames"].as_u64() != Some(fitted.fit.n_frames as u64) {
         anyhow::bail!(
             "{}: the fit recorded {} frames but {} now has {}: the trial changed since; run linkfit fit again",

@@ -26,14 +26,14 @@ pub struct Args {
     /// cluster fit). Default: the model's frame of the segment.
     #[arg(long, value_delimiter = ',', value_name = "M1,M2,M3")]
     pub markers: Option<Vec<String>>,
-    /// Amplitude of the sinusoidal slip, metres.
+    /// Amplitude of the sinusoidal slip, mm (0 to 50).
     #[arg(
         long,
-        value_name = "M",
-        default_value_t = 0.01,
+        value_name = "MM",
+        default_value_t = 10.0,
         allow_negative_numbers = true
     )]
-    pub amplitude: f64,
+    pub amplitude_mm: f64,
     /// Frequency of the slip, Hz (default: 1 Hz, or 3 cycles over a shorter trial).
     #[arg(long, value_name = "HZ", allow_negative_numbers = true)]
     pub frequency: Option<f64>,
@@ -46,13 +46,46 @@ pub struct Args {
     /// Rank the marker placements of every segment of the model (default: this segment's).
     #[arg(long)]
     pub rank: bool,
-    /// Output folder (created if needed): skin.csv, skin.json, skin.svg.
+    /// Output folder (created if needed): skin.csv, skin.json, skin.svg. A folder that
+    /// already holds files is refused, as by `linkfit fit`, unless --force.
     #[arg(long)]
     pub out: PathBuf,
+    /// Replace linkfit's own output files of an earlier run in the output folder.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// Runs `linkfit skin`.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    // Everything that can be checked without the trial is checked before any work: the model,
+    // the segment and its markers, the options, the output folder.
+    let model = linkfit::model::load(&args.model)?;
+    let Some(seg_index) = model.segment_index(&args.segment) else {
+        return Err(SkinError::UnknownSegment {
+            model: model.name.clone(),
+            segment: args.segment.clone(),
+            known: model.segments.iter().map(|s| s.name.clone()).collect(),
+        }
+        .into());
+    };
+    if let Some(ms) = &args.markers {
+        let own = &model.segments[seg_index].markers;
+        if let Some(m) = ms.iter().find(|m| !own.contains(m)) {
+            return Err(SkinError::MarkerNotOnSegment {
+                segment: args.segment.clone(),
+                marker: m.clone(),
+                markers: own.clone(),
+            }
+            .into());
+        }
+    }
+    let amplitude_m = args.amplitude_mm * 1e-3;
+    if !(amplitude_m.is_finite()
+        && (0.0..=linkfit::skin::sensitivity::MAX_AMPLITUDE_M).contains(&amplitude_m))
+    {
+        return Err(SkinError::BadAmplitude(amplitude_m).into());
+    }
+    linkfit::batch::prepare_output(&args.out, std::slice::from_ref(&args.trial), args.force)?;
     let req = FitRequest {
         map: args.map.as_deref().map(|p| p.display().to_string()),
         static_trial: args
@@ -70,7 +103,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
     }
     let opts = SkinOptions {
-        amplitude_m: args.amplitude,
+        amplitude_m,
         frequency_hz: args.frequency,
         ..SkinOptions::default()
     };

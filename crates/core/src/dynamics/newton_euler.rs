@@ -12,7 +12,7 @@
 //!
 //! `(F_j, M_j)` is the joint reaction force and the net joint moment (about the joint centre)
 //! that the proximal segment exerts on the distal one: the internal, net muscle moment acting on
-//! the distal segment (DESIGN.md). The distal segments are solved first (model order reversed:
+//! the distal segment (docs/method.md). The distal segments are solved first (model order reversed:
 //! foot → shank → thigh), each joint's load entering its parent's equation with the opposite
 //! sign. All vectors are in the lab frame: N, N·m, m.
 //!

@@ -3,7 +3,7 @@
 //! Both regressions place the hip centre in a pelvis frame with its origin at the midpoint of
 //! the two ASIS, z along `unit(r-ASIS − l-ASIS)` (to the right), x along the part of
 //! `mid-ASIS − PSIS point` orthogonal to z (anterior), y = z × x (up) — the pelvis frame of
-//! DESIGN.md's table, and of the ISB (Wu et al. 2002). PW is the pelvic width (distance between
+//! docs/method.md's table, and of the ISB (Wu et al. 2002). PW is the pelvic width (distance between
 //! the ASIS), PD the pelvic depth (distance between the ASIS midpoint and the PSIS midpoint).
 //!
 //! - **Bell, Pedersen & Brand (1990)**, *A comparison of the accuracy of several hip center

@@ -6,20 +6,25 @@
 
 use nalgebra::Vector3;
 
-use super::frames::{triangle_shape, MeanSides};
+use super::frames::{kabsch, triad_frame, triangle_shape, MeanSides};
 use super::points::PointIdx;
 use super::warning::Warning;
 use linkfit_data::model::{FrameMethod, Model, Point};
 use linkfit_data::trial::Trial;
 
-/// The one threshold (m) of the fragile-triad check, used by the fit
-/// ([`super::FitOptions::fragile_triad_m`]) and the model check ([`triad_conditions`]): a triad is fragile when its mean triangle's
-/// incenter lies closer than this to its centroid (x' is the direction between the two) or its
-/// smallest altitude is below it (z' is the normal of a nearly flat triangle). 10 mm: with 1 mm
-/// marker noise, the direction between two points 10 mm apart swings by a few degrees, which
-/// moves a joint centre 10 cm from the origin by about 5 mm; the paper's pelvis triad (about
-/// 8 mm) is below it, every other triad of the paper's model (over 30 mm) far above.
-pub const FRAGILE_TRIAD_M: f64 = 0.01;
+/// The geometric floor (m) of the fragile-triad check, used by the fit
+/// ([`super::FitOptions::fragile_triad_m`]) and the model check ([`triad_conditions`]): a triad
+/// whose mean triangle has its incenter closer than this to its centroid, or its smallest
+/// altitude below it, is fragile whatever the trial shows — 2 mm is twice the noise of a good
+/// camera system, so the axis between the two points means nothing on any other recording.
+pub const FRAGILE_TRIAD_M: f64 = 0.002;
+
+/// The orientation error (degrees, RMS over the trial) above which a triad is fragile: the
+/// angle between the triad's frame and the least-squares rigid fit of its mean triangle to the
+/// same three markers. 2°: the cluster fits of the corpus's real recordings differ from their
+/// triads by 1–2° where the triads are sound; the fragile ones measured (incenter 5–15 mm from
+/// the centroid, sides varying by 1–20 mm) by 5–30°.
+pub const FRAGILE_TRIAD_DEG: f64 = 2.0;
 
 /// How well-conditioned a segment's triad is on a trial's markers.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -191,9 +196,69 @@ pub(crate) fn triad_check(
     let [a, b, c] = sides.mean()?;
     let shape = triangle_shape(a, b, c);
     let (ic, alt) = shape.map_or((0.0, 0.0), |s| (s.incenter_centroid_m, s.min_altitude_m));
-    (ic < threshold_m || alt < threshold_m).then(|| Warning::FragileTriad {
-        segment: segment.to_string(),
-        incenter_centroid_m: ic,
-        min_altitude_m: alt,
+    // Second pass: how far the triad's frame turns against the rigid fit of the mean
+    // triangle to the same three points, and how much the sides vary.
+    let reference = reference_triangle(a, b, c);
+    let ref_frame = reference
+        .as_ref()
+        .and_then(|r| triad_frame(&r[0], &r[1], &r[2]).ok());
+    let (mut sq_angle, mut count) = (0.0, 0usize);
+    let mut sq_sides = [0.0f64; 3];
+    for t in (0..trial.n_frames()).step_by(step) {
+        let f = &raw[t * n..(t + 1) * n];
+        let (Ok(p1), Ok(p2), Ok(p3)) = (points[0].eval(f), points[1].eval(f), points[2].eval(f))
+        else {
+            continue;
+        };
+        let s = [(p2 - p3).norm(), (p1 - p3).norm(), (p1 - p2).norm()];
+        for k in 0..3 {
+            sq_sides[k] += (s[k] - [a, b, c][k]).powi(2);
+        }
+        let angle = match (&reference, &ref_frame, triad_frame(&p1, &p2, &p3)) {
+            (Some(r), Some(rf), Ok(tf)) => match kabsch(r, &[p1, p2, p3], &[0, 1, 2]) {
+                Ok(rigid) => {
+                    let predicted = rigid.rotation * rf.rotation;
+                    let cos = ((tf.rotation.tr_mul(&predicted)).trace() - 1.0) / 2.0;
+                    cos.clamp(-1.0, 1.0).acos()
+                }
+                Err(_) => std::f64::consts::PI,
+            },
+            // A frame the triad cannot make counts as the largest error.
+            _ => std::f64::consts::PI,
+        };
+        sq_angle += angle * angle;
+        count += 1;
+    }
+    let k = count.max(1) as f64;
+    let error_deg = (sq_angle / k).sqrt().to_degrees();
+    let side_sd = sq_sides.iter().map(|s| (s / k).sqrt()).fold(0.0, f64::max);
+    (ic < threshold_m || alt < threshold_m || error_deg >= FRAGILE_TRIAD_DEG).then(|| {
+        Warning::FragileTriad {
+            segment: segment.to_string(),
+            incenter_centroid_m: ic,
+            min_altitude_m: alt,
+            side_sd_m: side_sd,
+            orientation_error_deg: error_deg,
+        }
     })
+}
+
+/// The triangle with side lengths `a, b, c` (m; `a` opposite the first point), centred on its
+/// centroid in the x-y plane; `None` when the lengths make no triangle.
+fn reference_triangle(a: f64, b: f64, c: f64) -> Option<[Vector3<f64>; 3]> {
+    if !(a > 0.0 && b > 0.0 && c > 0.0) {
+        return None;
+    }
+    let x3 = (b * b + c * c - a * a) / (2.0 * c);
+    let h2 = b * b - x3 * x3;
+    if h2 <= 0.0 {
+        return None;
+    }
+    let p = [
+        Vector3::zeros(),
+        Vector3::new(c, 0.0, 0.0),
+        Vector3::new(x3, h2.sqrt(), 0.0),
+    ];
+    let centroid = (p[0] + p[1] + p[2]) / 3.0;
+    Some(p.map(|q| q - centroid))
 }

@@ -5,7 +5,8 @@
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Warning {
-    /// A triad's mean triangle is close to equilateral or to a line.
+    /// A triad's frame turns, through the trial, by more than its three markers do as a rigid
+    /// body: its triangle's shape changes (noise, skin) move the incenter about the centroid.
     FragileTriad {
         /// The segment.
         segment: String,
@@ -13,6 +14,12 @@ pub enum Warning {
         incenter_centroid_m: f64,
         /// Smallest altitude of the mean triangle (m).
         min_altitude_m: f64,
+        /// The largest standard deviation of a side of the triangle over the trial (m).
+        side_sd_m: f64,
+        /// The RMS angle (degrees) over the trial between the triad's frame and the
+        /// least-squares rigid fit of the mean triangle to the same three points: the
+        /// orientation error the triad adds to the segment.
+        orientation_error_deg: f64,
     },
     /// A joint centre was undetermined along some direction(s), fixed from a prior or the
     /// midpoint of the frames' origins.
@@ -86,9 +93,13 @@ impl std::fmt::Display for Warning {
                 segment,
                 incenter_centroid_m,
                 min_altitude_m,
+                side_sd_m,
+                orientation_error_deg,
             } => write!(
                 f,
-                "segment {segment}: fragile triad (incenter {:.1} mm from the centroid, smallest altitude {:.1} mm): marker noise swings its x' axis; the cluster method (a least-squares fit of all the segment's markers) is more robust",
+                "segment {segment}: fragile triad: expect orientation errors of about {:.1}° (RMS) in this segment from its three markers' frame alone — the distances between them vary by up to {:.1} mm (SD) through the trial, and the axis they define runs between two points {:.1} mm apart (smallest height of the triangle {:.1} mm); the cluster method (a least-squares fit of all the segment's markers) is more robust",
+                orientation_error_deg,
+                side_sd_m * 1e3,
                 incenter_centroid_m * 1e3,
                 min_altitude_m * 1e3
             ),

@@ -8,7 +8,7 @@
 //! that the built-in `paper-right-leg` declares (de Leva 1996 men's thigh from the hip to the
 //! knee centre and shank from the knee to the ankle centre; Dempster/Winter foot from the ankle
 //! centre to MTP2), for a body of [`ContactOptions::body_mass_kg`], their principal axes along
-//! the segment's line and its anatomical z axis made orthogonal to it (DESIGN.md's frames from
+//! the segment's line and its anatomical z axis made orthogonal to it (docs/method.md's frames from
 //! the true landmarks). Its kinematics are evaluated here in closed form, with exact first and
 //! second time derivatives (forward-mode differentiation of the same motion formulas), and
 //! checked against the walk's own poses.
@@ -471,7 +471,7 @@ fn leg_inertia(walk: &super::Truth, body_mass: f64) -> Vec<InertiaTruth> {
     };
     let knee = Vector3::from(walk.joints[1].in_parent_m);
     let ankle = Vector3::from(walk.joints[2].in_parent_m);
-    // Anatomical z axes (DESIGN.md's table): thigh orth(LE − ME) to y = HJC − mid(LE, ME),
+    // Anatomical z axes (docs/method.md's table): thigh orth(LE − ME) to y = HJC − mid(LE, ME),
     // shank orth(LM − MM) to y = KJC − mid(LM, MM), foot orth(MTP5 − MTP2) to
     // x = mid(MTP2, MTP5) − CT.
     let orth = |v: Vector3<f64>, axis: Vector3<f64>| {

@@ -11,7 +11,7 @@
 //!
 //! Global (lab) frame: at `yaw_deg = 0`, X is the walking direction, Y points to the subject's
 //! left, Z up; the floor is Z = 0. With a yaw, the whole scene is turned by that angle about Z.
-//! Bone frames follow the anatomical convention of DESIGN.md: x anterior, y proximal (along the
+//! Bone frames follow the anatomical convention of docs/method.md: x anterior, y proximal (along the
 //! segment, towards the hip), z to the right. Origins: pelvis at mid-ASIS, thigh at the hip
 //! centre, shank at the knee centre, foot at the ankle centre. A bone pose is `(o, A)`: a point
 //! with bone coordinates `r` is at `o + A r`. Metres, seconds, radians throughout.

@@ -6,7 +6,7 @@ use crate::estimate::{AnatomyError, FitError};
 #[derive(Debug, thiserror::Error)]
 pub enum SkinError {
     /// The model has no segment of that name.
-    #[error("model {model} has no segment {segment:?} (its segments: {})", known.join(", "))]
+    #[error("model {model} has no segment {segment:?} (its segments: {}){}", known.join(", "), linkfit_data::suggest::did_you_mean(segment, known.iter().map(String::as_str)))]
     UnknownSegment {
         /// The model.
         model: String,
@@ -62,7 +62,7 @@ pub enum SkinError {
         reason: String,
     },
     /// The amplitude is negative, not finite, or above [`super::sensitivity::MAX_AMPLITUDE_M`].
-    #[error("amplitude must be a length from 0 to 1 m (a skin slip), not {0} m")]
+    #[error("the slip amplitude must be from 0 to 50 mm (skin over the thigh slips by up to about 30 mm), not {} mm", .0 * 1e3)]
     BadAmplitude(f64),
     /// The frequency is not positive, or too high for the trial's point rate.
     #[error("frequency must be positive and below half the point rate ({rate_hz} Hz / 2), not {frequency_hz} Hz")]

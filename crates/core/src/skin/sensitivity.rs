@@ -58,10 +58,10 @@ pub const FD_STEP_M: f64 = 1e-6;
 /// One centimetre, in metres: the unit slip of `deg_per_cm`.
 const CM: f64 = 0.01;
 
-/// Largest slip amplitude (m) [`analyse`] accepts: 1 m. Skin slips are centimetres; far larger
-/// amplitudes describe no skin and, towards the limits of double precision, would overflow the
-/// displaced positions.
-pub const MAX_AMPLITUDE_M: f64 = 1.0;
+/// Largest slip amplitude (m) [`analyse`] accepts: 50 mm. Skin over the thigh slips by up to
+/// about 30 mm against the bone in walking (Leardini et al. 2005's review); a slip of
+/// decimetres describes no skin, and its linearised sensitivity would mean nothing.
+pub const MAX_AMPLITUDE_M: f64 = 0.05;
 
 /// Options of [`analyse`].
 #[derive(Debug, Clone, PartialEq)]
@@ -188,6 +188,8 @@ pub struct SkinAnalysis {
     pub markers: Vec<String>,
     /// Time (s) of every frame of the trial from its start.
     pub time_s: Vec<f64>,
+    /// The number the trial's file gives its first frame (`Trial::first_frame`).
+    pub first_frame: u32,
     /// Frames without an undisplaced posture.
     pub posture_missing: usize,
     /// Frames whose undisplaced posture is within 1° of the Euler singularity (|theta| > 89°),
@@ -325,6 +327,7 @@ pub fn analyse(
         jobs.iter().map(run).collect()
     };
     Ok(SkinAnalysis {
+        first_frame: trial.first_frame,
         segment: segment.to_string(),
         frame: def.describe().to_string(),
         method: def.method(),

@@ -6,12 +6,14 @@ use std::path::PathBuf;
 #[derive(Debug, thiserror::Error)]
 pub enum ModelError {
     /// A model or map file could not be read.
-    #[error("{}: {source}", path.display())]
+    #[error("{}: {}", path.display(), read_problem(*role, error))]
     Read {
         /// The file.
         path: PathBuf,
-        /// The OS error.
-        source: std::io::Error,
+        /// What the file was to be: a model or a label map.
+        role: FileRole,
+        /// The OS error (in the message; not a separate cause, so that it is said once).
+        error: std::io::Error,
     },
     /// A model or map file is not valid TOML or not of the expected shape.
     #[error("{}: {msg}", path.display())]
@@ -43,7 +45,7 @@ pub enum ModelError {
         msg: String,
     },
     /// A name is neither a built-in model nor a readable model file.
-    #[error("no built-in model named {0:?} and no such file (built-ins: {1})")]
+    #[error("no built-in model named {:?} and no such file (built-ins: {}){}", .0, .1, crate::suggest::did_you_mean(.0, .1.split(", ")))]
     UnknownModel(String, String),
     /// Two labels of a trial would get the same model name.
     #[error("{source_name}: labels {a:?} and {b:?} both map to model marker {target:?} (keep only one of them in the label map, or rename the other in the file)")]
@@ -57,4 +59,27 @@ pub enum ModelError {
         /// The model marker both map to.
         target: String,
     },
+}
+
+/// What a file that could not be read was to be.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FileRole {
+    /// A model file.
+    Model,
+    /// A label map.
+    LabelMap,
+}
+
+/// The cause once, and for a missing file what the name should have been.
+fn read_problem(role: FileRole, e: &std::io::Error) -> String {
+    if e.kind() != std::io::ErrorKind::NotFound {
+        return e.to_string();
+    }
+    match role {
+        FileRole::Model => format!(
+            "no such model file (a model is the name of a built-in — {} — or the path of a model file)",
+            super::builtin::names().join(", ")
+        ),
+        FileRole::LabelMap => "no such label-map file (a label map is a TOML file whose [labels] table renames the trial's labels to the model's markers: \"FILE LABEL\" = \"MODEL MARKER\")".into(),
+    }
 }

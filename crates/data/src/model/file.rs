@@ -211,9 +211,10 @@ pub fn load(name_or_path: &str) -> Result<Model, ModelError> {
 
 /// Reads and checks a model file.
 pub fn load_file(path: &Path) -> Result<Model, ModelError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ModelError::Read {
+    let text = std::fs::read_to_string(path).map_err(|error| ModelError::Read {
         path: path.to_path_buf(),
-        source,
+        role: super::error::FileRole::Model,
+        error,
     })?;
     from_toml_str(&text, path)
 }

@@ -51,9 +51,10 @@ struct MapFile {
 impl LabelMap {
     /// Reads a map file (format in the module documentation).
     pub fn load(path: &Path) -> Result<LabelMap, ModelError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ModelError::Read {
+        let text = std::fs::read_to_string(path).map_err(|error| ModelError::Read {
             path: path.to_path_buf(),
-            source,
+            role: super::error::FileRole::LabelMap,
+            error,
         })?;
         LabelMap::from_toml_str(&text, path)
     }
@@ -137,8 +138,31 @@ pub struct Relabel {
     pub unknown_targets: Vec<(String, String)>,
 }
 
+/// `label` without a `Subject:` prefix (Vicon Nexus writes `Daphnee:ASISr`), when that is
+/// unambiguous: one colon, a non-empty name after it, and no other label of the trial that is
+/// that name already. Otherwise `label` itself.
+fn without_subject<'a>(label: &'a str, labels: &[String]) -> &'a str {
+    let Some((prefix, name)) = label.split_once(':') else {
+        return label;
+    };
+    let name = name.trim();
+    if prefix.trim().is_empty() || name.is_empty() || name.contains(':') {
+        return label;
+    }
+    let same_name = |l: &String| {
+        l.trim() == name
+            || l.split_once(':')
+                .is_some_and(|(_, n)| n.trim() == name && l.trim() != label)
+    };
+    if labels.iter().any(same_name) {
+        return label;
+    }
+    name
+}
+
 /// Renames `trial`'s labels to `model`'s marker names: first by `user` (when given), then by the
-/// built-in IOR names, for labels that are not already model names. A label the model does not
+/// built-in IOR names, for labels that are not already model names. A `Subject:` prefix is
+/// ignored where that is unambiguous (one subject's labels). A label the model does not
 /// know is left as it is. Two labels mapping to one model marker is an error. A label the user's
 /// map sends to a marker the model lacks is reported in [`Relabel::unknown_targets`].
 pub fn apply(
@@ -156,8 +180,10 @@ pub fn apply(
     let labels: Vec<String> = trial.markers.labels().to_vec();
     let mut new_labels = labels.clone();
     for (i, label) in labels.iter().enumerate() {
-        let clean = label.trim();
-        let user_target = user.and_then(|m| m.target(clean));
+        let clean = without_subject(label.trim(), &labels);
+        let user_target = user
+            .and_then(|m| m.target(label.trim()))
+            .or_else(|| user.and_then(|m| m.target(clean)));
         if let Some(t) = user_target {
             if !known.contains(&t) {
                 report.unknown_targets.push((label.clone(), t.to_string()));

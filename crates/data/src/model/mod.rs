@@ -13,7 +13,7 @@ pub mod file;
 pub mod inertia;
 pub mod labels;
 
-pub use error::ModelError;
+pub use error::{FileRole, ModelError};
 pub use file::{from_toml_str, load, load_file};
 pub use inertia::{BsipPart, BsipTable, InertiaDef, MassSpec};
 pub use labels::LabelMap;
@@ -158,7 +158,7 @@ pub struct AxisDef {
     pub to: Point,
 }
 
-/// A declarative anatomical frame (DESIGN.md, Step 3): an origin, a first axis along
+/// A declarative anatomical frame (docs/method.md, Step 3): an origin, a first axis along
 /// `unit(to - from)`, a second axis along the part of its direction orthogonal to the first
 /// (`orth(v)`), and the third completing a right-handed frame.
 #[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]

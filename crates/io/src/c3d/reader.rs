@@ -59,6 +59,20 @@ pub fn read_bytes_recording(bytes: &[u8], name: &Path) -> Result<Recording, Erro
     if bytes.is_empty() {
         return Err(bad("the file is empty".into()));
     }
+    // A file that is not a C3D at all (a PNG, text, a TRC renamed .c3d) says what it is; the
+    // checks below are for C3D files that are damaged.
+    match crate::sniff::sniff(&bytes[..bytes.len().min(BLOCK * 256)]) {
+        crate::sniff::Content::C3d(_) => {}
+        found => {
+            return Err(Error::new(
+                name,
+                crate::ErrorKind::WrongFormat {
+                    expected: "C3D",
+                    found,
+                },
+            ))
+        }
+    }
     if bytes.len() < BLOCK {
         return Err(bad(format!(
             "the file is {} bytes long, shorter than a C3D header (512 bytes)",

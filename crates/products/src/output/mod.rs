@@ -107,6 +107,10 @@ pub struct Extras<'a> {
     /// What the reader said about the trial file (see [`linkfit_io::Recording::warnings`]):
     /// listed first under `warnings` in `summary.json`.
     pub read_warnings: &'a [String],
+    /// `(file label, model marker)` of every label renamed: `summary.json`'s `renamed_labels`.
+    pub renamed_labels: &'a [(String, String)],
+    /// The files read, with size and SHA-256: `summary.json`'s `input_files`.
+    pub input_files: &'a [linkfit_data::InputFile],
     /// The solver that made the fit (`summary.json`: `solver`, [`solver_json`]) and the global
     /// solver's report when it ran: with the global solver, `residuals.csv`
     /// ([`residuals_csv`]).
@@ -189,6 +193,19 @@ pub fn write_output(dir: &Path, fit: &Fit, extras: Extras<'_>) -> Result<Vec<Pat
                     let read = extras.read_warnings.iter().cloned().map(Into::into);
                     list.splice(0..0, read);
                 }
+            }
+            obj.insert(
+                "renamed_labels".into(),
+                extras
+                    .renamed_labels
+                    .iter()
+                    .map(|(from, to)| serde_json::json!({"from": from, "to": to}))
+                    .collect(),
+            );
+            if !extras.input_files.is_empty() {
+                let files = serde_json::to_value(extras.input_files)
+                    .map_err(|e| Error::new(&summary, ErrorKind::Unwritable(e.to_string())))?;
+                obj.insert("input_files".into(), files);
             }
             obj.insert("solver".into(), solver_json(fit, solver, global));
             if let Some((other, of)) = extras.compared {

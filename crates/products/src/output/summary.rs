@@ -158,6 +158,19 @@ pub fn summary_json(fit: &Fit) -> Value {
     })
 }
 
+/// The bytes of `dir/summary.json`; a folder without one is not a fit's output folder.
+fn read_summary(dir: &std::path::Path) -> Result<Vec<u8>, linkfit_io::Error> {
+    use linkfit_io::{Error, ErrorKind};
+    let path = dir.join("summary.json");
+    std::fs::read(&path).map_err(|e| {
+        if e.kind() == std::io::ErrorKind::NotFound {
+            Error::new(dir, ErrorKind::NotAnOutputFolder)
+        } else {
+            Error::new(&path, ErrorKind::Os(e))
+        }
+    })
+}
+
 /// Adds (or replaces) the key `input` of `dir/summary.json`, rewriting it atomically.
 pub fn record_input(
     dir: &std::path::Path,
@@ -165,21 +178,7 @@ pub fn record_input(
 ) -> Result<(), linkfit_io::Error> {
     use linkfit_io::{Error, ErrorKind};
     let path = dir.join("summary.json");
-    let text = std::fs::read(&path).map_err(|e| {
-        if e.kind() == std::io::ErrorKind::NotFound {
-            let why = if dir.is_dir() {
-                "no such file: this folder holds no fit (fit a trial into it first)"
-            } else {
-                "no such folder: give the output folder of a fit"
-            };
-            Error::new(
-                &path,
-                ErrorKind::Os(std::io::Error::new(std::io::ErrorKind::NotFound, why)),
-            )
-        } else {
-            Error::new(&path, ErrorKind::Os(e))
-        }
-    })?;
+    let text = read_summary(dir)?;
     let mut v: Value = serde_json::from_slice(&text)
         .map_err(|e| Error::malformed(&path, format!("not JSON: {e}")))?;
     let Some(obj) = v.as_object_mut() else {
@@ -195,23 +194,9 @@ pub fn record_input(
 
 /// The `input` of `dir/summary.json` (see [`linkfit_data::FitRequest`]).
 pub fn read_input(dir: &std::path::Path) -> Result<linkfit_data::FitRequest, linkfit_io::Error> {
-    use linkfit_io::{Error, ErrorKind};
+    use linkfit_io::Error;
     let path = dir.join("summary.json");
-    let text = std::fs::read(&path).map_err(|e| {
-        if e.kind() == std::io::ErrorKind::NotFound {
-            let why = if dir.is_dir() {
-                "no such file: this folder holds no fit (fit a trial into it first)"
-            } else {
-                "no such folder: give the output folder of a fit"
-            };
-            Error::new(
-                &path,
-                ErrorKind::Os(std::io::Error::new(std::io::ErrorKind::NotFound, why)),
-            )
-        } else {
-            Error::new(&path, ErrorKind::Os(e))
-        }
-    })?;
+    let text = read_summary(dir)?;
     let v: Value = serde_json::from_slice(&text)
         .map_err(|e| Error::malformed(&path, format!("not JSON: {e}")))?;
     let input = v.get("input").cloned().ok_or_else(|| {

@@ -18,6 +18,10 @@ pub struct ReportData {
     pub point_rate_hz: f64,
     /// Number of frames of the original trial (before any decimation for display).
     pub frame_count: usize,
+    /// The number the trial's file gives its first frame: the page shows frame numbers as
+    /// the file does (index 0 of the per-frame series is this frame).
+    #[serde(default)]
+    pub first_frame: u32,
     /// Every `display_step`-th frame of the trial is in the per-frame series (1 = all frames).
     /// [`ReportData::decimate`] multiplies it; the page states it.
     pub display_step: usize,
@@ -113,6 +117,10 @@ pub struct SegmentInfo {
     /// Length between its proximal and distal joint centres, in m; `None` when it has no
     /// distal joint (a leaf such as the foot) or the length is unknown.
     pub length_m: Option<f64>,
+    /// Warnings about this segment (a fragile triad, unused cluster markers, missing frames),
+    /// in plain words.
+    #[serde(default)]
+    pub warnings: Vec<String>,
 }
 
 /// One joint with the diagnostics of its Step 2 estimate.
@@ -204,7 +212,7 @@ pub struct AngleSeries {
 
 impl AngleSeries {
     /// The component names of the default x-y-z sequence with the anatomical frames of
-    /// Step 3 (DESIGN.md): phi ab/adduction, theta internal/external rotation, psi
+    /// Step 3 (docs/method.md): phi ab/adduction, theta internal/external rotation, psi
     /// flexion/extension.
     pub fn xyz_components() -> [String; 3] {
         [
@@ -250,7 +258,8 @@ pub struct SkinCell {
 pub struct UnestimatedFrame {
     /// Segment name.
     pub segment: String,
-    /// Frame index in the original trial (0-based).
+    /// Frame index in the original trial (0-based; the page adds
+    /// [`ReportData::first_frame`] to show the file's number).
     pub frame: usize,
     /// Why, in plain words (e.g. `marker LE missing`).
     pub reason: String,

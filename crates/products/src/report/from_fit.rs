@@ -102,6 +102,7 @@ impl ReportData {
         let mut d = ReportData::new(&name, &model_name, fit.point_rate_hz);
         let n = fit.n_frames;
         d.frame_count = n;
+        d.first_frame = fit.first_frame;
         d.time_s = (0..n).map(|t| fit.time_s(t)).collect();
         let seg_name = |i: usize| fit.segments.get(i).map_or("", |s| s.name.as_str());
         d.segments = fit
@@ -116,21 +117,18 @@ impl ReportData {
                     .find(|j| j.child == i)
                     .map(|j| seg_name(j.parent).to_string()),
                 length_m: s.length_m,
+                warnings: fit
+                    .warnings
+                    .iter()
+                    .filter(|w| w.joint().is_none() && segment_of(w) == Some(s.name.as_str()))
+                    .map(|w| w.to_string())
+                    .collect(),
             })
             .collect();
-        // Every warning goes with a joint: its own, or for a segment warning the segment's
-        // proximal joint (the root's: its first distal joint).
+        // A joint's warnings are those that name it; a segment's go in the segments' table.
         let warning_joint = |w: &linkfit_core::estimate::Warning| -> Option<usize> {
-            match w.joint() {
-                Some(name) => fit.joints.iter().position(|j| j.name == name),
-                None => {
-                    let s = segment_of(w)?;
-                    let by = |f: fn(&linkfit_core::estimate::JointFit) -> usize| {
-                        fit.joints.iter().position(|j| seg_name(f(j)) == s)
-                    };
-                    by(|j| j.child).or_else(|| by(|j| j.parent))
-                }
-            }
+            let name = w.joint()?;
+            fit.joints.iter().position(|j| j.name == name)
         };
         d.joints = fit
             .joints

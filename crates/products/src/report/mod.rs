@@ -69,6 +69,7 @@ mod tests {
             name: "pelvis".into(),
             parent: None,
             length_m: None,
+            warnings: Vec::new(),
         });
         d.markers.push(PointSeries {
             label: "A".into(),
@@ -132,11 +133,13 @@ mod tests {
                     name: "pelvis".into(),
                     parent: None,
                     length_m: None,
+                    warnings: Vec::new(),
                 },
                 SegmentInfo {
                     name: "foot".into(),
                     parent: Some("pelvis".into()),
                     length_m: None,
+                    warnings: Vec::new(),
                 },
             ];
             for (seg, height, lateral) in [

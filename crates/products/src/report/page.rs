@@ -91,7 +91,8 @@ fn header(h: &mut String, d: &ReportData) {
         .iter()
         .filter_map(|j| j.residual_rms_m.filter(|v| v.is_finite()))
         .fold(None, |a: Option<f64>, v| Some(a.map_or(v, |a| a.max(v))));
-    let warnings: usize = d.joints.iter().map(|j| j.warnings.len()).sum();
+    let warnings: usize = d.joints.iter().map(|j| j.warnings.len()).sum::<usize>()
+        + d.segments.iter().map(|s| s.warnings.len()).sum::<usize>();
     let _ = write!(
         h,
         "<header><div class=\"brand\">linkfit report</div><h1>{}</h1><div class=\"sub\">model <b>{}</b></div><dl class=\"keys\">",
@@ -619,9 +620,9 @@ fn tables_section(h: &mut String, d: &ReportData) {
         fixed(duration_s(d), 2),
         d.markers.len()
     );
-    h.push_str("<table><caption>Segments</caption><thead><tr><th>segment</th><th>parent</th><th>length (mm)</th><th>markers</th></tr></thead><tbody>");
+    h.push_str("<table><caption>Segments</caption><thead><tr><th>segment</th><th>parent</th><th>length (mm)</th><th>markers</th><th class=\"wide\">warnings</th></tr></thead><tbody>");
     if d.segments.is_empty() {
-        h.push_str("<tr><td colspan=\"4\" class=\"empty\">no segments</td></tr>");
+        h.push_str("<tr><td colspan=\"5\" class=\"empty\">no segments</td></tr>");
     }
     for s in &d.segments {
         let markers: Vec<String> = d
@@ -630,12 +631,25 @@ fn tables_section(h: &mut String, d: &ReportData) {
             .filter(|m| m.segment == s.name)
             .map(|m| esc(&m.label))
             .collect();
+        let warn = if s.warnings.is_empty() {
+            "<span class=\"okbadge\">none</span>".to_string()
+        } else {
+            s.warnings
+                .iter()
+                .map(|w| format!("<div class=\"warnbadge\">{}</div>", esc(w)))
+                .collect::<String>()
+        };
+        let length = match s.length_m {
+            Some(v) => fixed(v * 1000.0, 1),
+            None if d.joints.is_empty() => "— (no joints: one segment)".to_string(),
+            None => "— (no distal joint)".to_string(),
+        };
         let _ = write!(
             h,
-            "<tr><td>{}</td><td>{}</td><td class=\"n\">{}</td><td class=\"small\">{}</td></tr>",
+            "<tr><td>{}</td><td>{}</td><td class=\"n\">{}</td><td class=\"small\">{}</td><td>{warn}</td></tr>",
             esc(&s.name),
             s.parent.as_deref().map_or("— (root)".to_string(), esc),
-            s.length_m.map_or("—".to_string(), |v| fixed(v * 1000.0, 1)),
+            length,
             markers.join(", ")
         );
     }
@@ -647,7 +661,7 @@ fn tables_section(h: &mut String, d: &ReportData) {
 fn joints_table(h: &mut String, d: &ReportData) {
     h.push_str("<table><caption>Joints (Step 2: constant joint vectors, paper Eq. 3)</caption><thead><tr><th>joint</th><th>parent → child</th><th>residual RMS (mm)</th><th>condition number</th><th>frames used</th><th class=\"wide\">warnings</th></tr></thead><tbody>");
     if d.joints.is_empty() {
-        h.push_str("<tr><td colspan=\"6\" class=\"empty\">no joints</td></tr>");
+        h.push_str("<tr><td colspan=\"6\" class=\"empty\">no joints: the model has one segment, so Step 2 has nothing to estimate</td></tr>");
     }
     for j in &d.joints {
         let warn = if j.warnings.is_empty() {
@@ -687,7 +701,7 @@ pub(crate) fn frame_ranges(mut frames: Vec<usize>) -> Vec<(usize, usize)> {
 }
 
 fn unestimated_table(h: &mut String, d: &ReportData) {
-    h.push_str("<table><caption>Frames that could not be estimated</caption><thead><tr><th>segment</th><th>reason</th><th>frames</th><th>ranges (frame numbers from 0; time)</th></tr></thead><tbody>");
+    h.push_str("<table><caption>Frames that could not be estimated</caption><thead><tr><th>segment</th><th>reason</th><th>frames</th><th>ranges (frame numbers as in the file; time from the start)</th></tr></thead><tbody>");
     let mut groups: BTreeMap<(&str, &str), Vec<usize>> = BTreeMap::new();
     for UnestimatedFrame {
         segment,
@@ -720,10 +734,11 @@ fn unestimated_table(h: &mut String, d: &ReportData) {
             .iter()
             .take(SHOWN)
             .map(|&(a, b)| {
+                let n = |f: usize| u64::from(d.first_frame) + f as u64;
                 if a == b {
-                    format!("{a}{}", t(a))
+                    format!("{}{}", n(a), t(a))
                 } else {
-                    format!("{a}–{b}{}", t(a))
+                    format!("{}–{}{}", n(a), n(b), t(a))
                 }
             })
             .collect();
@@ -853,7 +868,12 @@ fn replay_json(d: &ReportData, stride: usize) -> String {
         push_scaled(&mut j, d.time_s[f], 1e4, true);
     }
     let (axis, sign) = vertical_axis(d, stride);
-    let _ = write!(j, "],\"up\":[{axis},{sign}],\"segments\":[");
+    let _ = write!(
+        j,
+        "],\"first\":{},\"step\":{},\"up\":[{axis},{sign}],\"segments\":[",
+        d.first_frame,
+        stride.max(1) * d.display_step.max(1)
+    );
     for (i, s) in d.segments.iter().enumerate() {
         let _ = write!(
             j,

@@ -274,7 +274,9 @@
     S.frame = Math.max(0, Math.min(n - 1, frame)) || 0;
     var t = n ? D.t[S.frame] : 0;
     $("slider").value = S.frame;
-    $("clock").textContent = t.toFixed(3) + " s · " + (S.frame + 1) + " / " + n;
+    // The file's frame number, as every output of linkfit numbers frames.
+    var fileFrame = (D.first || 0) + S.frame * (D.step || 1);
+    $("clock").textContent = t.toFixed(3) + " s · frame " + fileFrame;
     for (var i = 0; i < cursors.length; i++) {
       var c = cursors[i], x = c.x0 + (t - c.t0) / ((c.t1 - c.t0) || 1) * (c.x1 - c.x0);
       var inside = t >= c.t0 && t <= c.t1;

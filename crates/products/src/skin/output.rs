@@ -4,7 +4,8 @@
 //!
 //! # `skin.csv`
 //!
-//! One row per frame of the trial: `frame` (0-based), `time_s`, then for every marker × axis
+//! One row per frame of the trial: `frame` (numbered as the trial's file numbers its frames),
+//! `time_s`, then for every marker × axis
 //! (marker-major, axes x, y, z) the three angle differences in degrees, in columns named
 //! `{marker}_{axis}_{phi|theta|psi}_deg`. A missing value is an empty field. Numbers are
 //! written in Rust's shortest round-trip form, so the maxima of the columns are exactly the
@@ -34,7 +35,7 @@ pub fn write_csv<W: Write>(w: &mut W, a: &SkinAnalysis) -> io::Result<()> {
     }
     writeln!(w)?;
     for (t, time) in a.time_s.iter().enumerate() {
-        write!(w, "{t},{time}")?;
+        write!(w, "{},{time}", u64::from(a.first_frame) + t as u64)?;
         for c in &a.cells {
             match c.errors_deg.get(t).copied().flatten() {
                 Some(e) => write!(w, ",{},{},{}", e[0], e[1], e[2])?,

@@ -8,7 +8,7 @@
 //! - `paper-lower-body`: both legs (pelvis, thighs, shanks, feet) with side-prefixed Table I
 //!   markers (`r-GT`, `l-LE`...), anatomical frames on every segment, left joints mirrored.
 //!
-//! The paper's models carry the anatomical frames of DESIGN.md's table (Step 3), joint kinds
+//! The paper's models carry the anatomical frames of docs/method.md's table (Step 3), joint kinds
 //! (hip, knee, ankle) and a Harrington hip regression for comparison with Step 2.
 
 use super::{file, Model};
