@@ -332,7 +332,7 @@ pub fn run_trial_with(
     } else {
         None
     };
-    let (fit, other, report) = match (req.solver, global) {
+    let (mut fit, other, report) = match (req.solver, global) {
         (SolverChoice::Global, Some(g)) => (g.fit, Some(chain_fit), Some(g.report)),
         (_, Some(g)) => (chain_fit, Some(g.fit), Some(g.report)),
         (_, None) => (chain_fit, None, None),
@@ -357,12 +357,21 @@ pub fn run_trial_with(
     let kinematics = step3(&fit)?;
     if let Some(kin) = &kinematics {
         for r in &kin.regressions {
-            notes.push(format!(
-                "joint {}: {:?} regression centre {:.1} mm from Step 2's",
-                r.joint,
-                r.method,
-                r.distance_m * 1e3
-            ));
+            if r.distance_m > linkfit_core::estimate::REGRESSION_DISAGREES_M {
+                fit.warnings
+                    .push(linkfit_core::estimate::Warning::RegressionDisagrees {
+                        joint: r.joint.clone(),
+                        method: format!("{:?}", r.method),
+                        distance_m: r.distance_m,
+                    });
+            } else {
+                notes.push(format!(
+                    "joint {}: {:?} regression centre {:.1} mm from Step 2's",
+                    r.joint,
+                    r.method,
+                    r.distance_m * 1e3
+                ));
+            }
         }
     }
     let compared = match other {

@@ -592,19 +592,18 @@ impl<'a> Parser<'a> {
         }
         // Not text at all (a C3D renamed .trc, an image...): say what it looks like, never
         // print its bytes.
-        match crate::sniff::sniff(&bytes[..bytes.len().min(1 << 17)]) {
-            found @ (crate::sniff::Content::C3d(_)
-            | crate::sniff::Content::Known(_)
-            | crate::sniff::Content::Binary(_)) => {
-                return Err(Error::new(
-                    self.path,
-                    ErrorKind::WrongFormat {
-                        expected: "TRC",
-                        found,
-                    },
-                ))
-            }
-            _ => {}
+        if let found @ (crate::sniff::Content::C3d(_)
+        | crate::sniff::Content::Known(_)
+        | crate::sniff::Content::Binary(_)) =
+            crate::sniff::sniff(&bytes[..bytes.len().min(1 << 17)])
+        {
+            return Err(Error::new(
+                self.path,
+                ErrorKind::WrongFormat {
+                    expected: "TRC",
+                    found,
+                },
+            ));
         }
         let eol = if bytes.contains(&b'\n') { b'\n' } else { b'\r' };
         let mut lines = Lines {

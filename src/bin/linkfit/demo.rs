@@ -75,6 +75,26 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         truth_path.display()
     );
 
+    // The angles' truth: the anatomical frames of the same walk's true landmarks and centres —
+    // the walk simulated without noise, artefact or gaps (the same motion), fitted: noise-free
+    // rigid markers make Steps 1–2 exact, so its Step 3 is the table of docs/method.md on the
+    // truth. (The simulation's bone frames are not the landmark-built anatomical frames.)
+    let clean = simulate(&SimOptions {
+        noise_sd_m: 0.0,
+        artefact_m: 0.0,
+        gaps: 0,
+        ..opts.clone()
+    })?;
+    let reference = linkfit::pipeline::run_trial(
+        &FitRequest {
+            frames: Some(FrameChoice::Cluster),
+            ..FitRequest::new("truth", "paper-right-leg")
+        },
+        linkfit::model::load("paper-right-leg")?,
+        None,
+        clean.trial,
+        None,
+    )?;
     // Fit the file as a user's would be: read back, labels matched, Steps 1-3, v-markers.
     let mut rows = Vec::new();
     for choice in [FrameChoice::Triad, FrameChoice::Cluster] {
@@ -95,7 +115,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             );
             println!();
         }
-        rows.push((choice, dir, compare(&fitted.fit, &sim.truth)));
+        rows.push((
+            choice,
+            dir,
+            compare(
+                &fitted.fit,
+                fitted.kinematics.as_ref(),
+                reference.kinematics.as_ref(),
+                &sim.truth,
+            ),
+        ));
     }
 
     println!("── against the ground truth ──");
@@ -115,6 +144,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             cells(&c.length_err_mm)
         );
     }
+    println!("joint-angle error, RMS over frames (deg)   φ add   θ rot   ψ flex");
+    for (choice, _, c) in &rows {
+        for (name, e) in ["hip", "knee", "ankle"].iter().zip(&c.angle_rms_deg) {
+            println!(
+                "  {:<40} {}",
+                format!("{} frames, {name}", choice.as_str()),
+                cells(e)
+            );
+        }
+    }
     println!(
         "\nThe paper's pelvis triad (r-ASIS, l-ASIS, mid-PSIS) has its incenter a few mm from its \
          centroid,\nso marker noise swings its x' axis: the cluster fit of all four pelvis markers \
@@ -133,9 +172,42 @@ struct Comparison {
     centre_rms_mm: Vec<Option<f64>>,
     /// Thigh, shank: |fitted − true| length, mm.
     length_err_mm: Vec<Option<f64>>,
+    /// Hip, knee, ankle: RMS over frames of the x-y-z Euler angles of Step 3 against those
+    /// of the true landmarks and centres, degrees, per component (φ, θ, ψ).
+    angle_rms_deg: Vec<Vec<Option<f64>>>,
 }
 
-fn compare(fit: &Fit, truth: &Truth) -> Comparison {
+fn compare(
+    fit: &Fit,
+    kin: Option<&linkfit::estimate::Kinematics>,
+    reference: Option<&linkfit::estimate::Kinematics>,
+    truth: &Truth,
+) -> Comparison {
+    let mut angle_rms_deg = Vec::new();
+    for name in ["hip", "knee", "ankle"] {
+        let find = |k: Option<&linkfit::estimate::Kinematics>| {
+            k.and_then(|k| k.joints.iter().find(|j| j.name == name).cloned())
+        };
+        let (Some(j), Some(t)) = (find(kin), find(reference)) else {
+            angle_rms_deg.push(vec![None; 3]);
+            continue;
+        };
+        let (mut sum, mut n) = ([0.0f64; 3], 0usize);
+        for (e, a) in j.euler.iter().zip(&t.euler) {
+            if let (Some(e), Some(a)) = (e, a) {
+                let d = [e.phi - a.phi, e.theta - a.theta, e.psi - a.psi];
+                for k in 0..3 {
+                    sum[k] += d[k].to_degrees().powi(2);
+                }
+                n += 1;
+            }
+        }
+        angle_rms_deg.push(
+            sum.iter()
+                .map(|s| (n > 0).then(|| (s / n as f64).sqrt()))
+                .collect(),
+        );
+    }
     let mut centre_rms_mm = Vec::new();
     for name in ["hip", "knee", "ankle"] {
         let (Some(j), Some(t)) = (
@@ -175,6 +247,7 @@ fn compare(fit: &Fit, truth: &Truth) -> Comparison {
     Comparison {
         centre_rms_mm,
         length_err_mm,
+        angle_rms_deg,
     }
 }
 

@@ -182,6 +182,10 @@ fn run_single(
     static_trial: Option<linkfit::Trial>,
 ) -> anyhow::Result<()> {
     let rec = linkfit::pipeline::read_recording(trial_path)?;
+    // What the reader had to resolve is said first, whether or not the fit succeeds.
+    for w in &rec.warnings {
+        eprintln!("warning: {}: {w}", trial_path.display());
+    }
     let req = request(args, trial_path);
     let mut fitted = linkfit::pipeline::run_trial_with(
         &req,
@@ -193,9 +197,6 @@ fn run_single(
     )?;
     fitted.read_warnings = rec.warnings;
     fitted.input_files = linkfit::pipeline::input_files(&req)?;
-    for w in &fitted.read_warnings {
-        eprintln!("warning: {}: {w}", trial_path.display());
-    }
     if !fitted.renamed_labels.is_empty() {
         let pairs: Vec<String> = fitted
             .renamed_labels
@@ -220,6 +221,9 @@ fn run_single(
         "{}",
         linkfit::output::summary_text_noting(&fitted.fit, &crate::advice::for_warning)
     );
+    if let Some(k) = &fitted.kinematics {
+        print!("{}", linkfit::output::clinical_text(k));
+    }
     if let Some(g) = &fitted.global {
         print!("{}", linkfit::output::global_text(&fitted.fit, g));
     }

@@ -144,6 +144,20 @@ pub fn fit(trial: &Trial, model: &Model, opts: &FitOptions) -> Result<Fit, FitEr
     } = tentative;
     link_poses_in_place(&mut links, &chain_joints);
     warnings.extend(joint_warnings);
+    for s in &model.segments {
+        let absent: Vec<String> = s
+            .optional
+            .iter()
+            .filter(|m| trial.markers.index_of(m).is_none())
+            .cloned()
+            .collect();
+        if !absent.is_empty() {
+            warnings.push(Warning::OptionalMarkersAbsent {
+                segment: s.name.clone(),
+                markers: absent,
+            });
+        }
+    }
     let n_frames = trial.n_frames();
     for (s, l) in model.segments.iter().zip(&links) {
         let missing = l.n_missing();

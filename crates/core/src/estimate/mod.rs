@@ -70,4 +70,4 @@ pub use stats::ErrorStats;
 pub use tentative::{segment_frames, tentative_frames, TentativeFrameDef, TentativeFrames};
 pub use triad_check::{triad_conditions, TriadCondition, FRAGILE_TRIAD_M};
 pub use vmarkers::VMarker;
-pub use warning::Warning;
+pub use warning::{Warning, REGRESSION_DISAGREES_M};

@@ -56,7 +56,12 @@ pub(crate) fn check_markers(
 ) -> Result<(), FitError> {
     let mut absent: Vec<String> = Vec::new();
     for s in segments.into_iter().filter_map(|s| model.segments.get(s)) {
-        let mut names: Vec<&str> = s.markers.iter().map(|m| m.as_str()).collect();
+        let mut names: Vec<&str> = s
+            .markers
+            .iter()
+            .filter(|m| !s.optional.contains(m))
+            .map(|m| m.as_str())
+            .collect();
         if let FrameMethod::Triad(points) = &s.frame {
             names.extend(points.iter().flat_map(|p| model.point_markers(p)));
         }

@@ -63,6 +63,25 @@ pub enum Warning {
         /// The markers left out.
         markers: Vec<String>,
     },
+    /// A joint centre from Step 2 lies far from the model's regression estimate of it (the
+    /// hip: Harrington, Bell...), farther than the regression's own error
+    /// ([`REGRESSION_DISAGREES_M`]).
+    RegressionDisagrees {
+        /// The joint.
+        joint: String,
+        /// The regression (e.g. `Harrington`).
+        method: String,
+        /// The distance between the two centres (m).
+        distance_m: f64,
+    },
+    /// Optional markers of a segment (validation markers) are not in the trial: they have no
+    /// v-marker; the fit did without them.
+    OptionalMarkersAbsent {
+        /// The segment.
+        segment: String,
+        /// The markers absent.
+        markers: Vec<String>,
+    },
     /// A segment's frame is missing in some frames.
     FramesMissing {
         /// The segment.
@@ -74,13 +93,19 @@ pub enum Warning {
     },
 }
 
+/// The distance (m) between Step 2's hip centre and a regression's beyond which the two are
+/// said to disagree: 20 mm, about twice the largest mean error of the regressions against
+/// imaging (Harrington et al. 2007: 5–15 mm; Bell et al. 1990: up to 20 mm in adults).
+pub const REGRESSION_DISAGREES_M: f64 = 0.02;
+
 impl Warning {
     /// The joint the warning is about, if any.
     pub fn joint(&self) -> Option<&str> {
         match self {
             Warning::Undetermined { joint, .. }
             | Warning::WeaklyDetermined { joint, .. }
-            | Warning::FarCentre { joint, .. } => Some(joint),
+            | Warning::FarCentre { joint, .. }
+            | Warning::RegressionDisagrees { joint, .. } => Some(joint),
             _ => None,
         }
     }
@@ -110,38 +135,56 @@ impl std::fmt::Display for Warning {
                 fixed_by,
                 prior_unavailable,
             } => {
-                write!(f, "joint {joint}: centre undetermined along")?;
-                for (a, b) in axes_parent.iter().zip(shift_bound_m) {
-                    write!(f, " ({:.2}, {:.2}, {:.2})", a[0], a[1], a[2])?;
-                    if b.is_finite() {
-                        write!(f, " [could shift {:.1} cm]", b * 100.0)?;
-                    } else {
-                        write!(f, " [no information]")?;
-                    }
+                let n = axes_parent.len();
+                let worst = shift_bound_m.iter().copied().fold(0.0, f64::max);
+                write!(
+                    f,
+                    "joint {joint}: the trial does not fix its centre along {} (the joint turned about {} like a hinge)",
+                    if n == 1 { "one direction".to_string() } else { format!("{n} directions") },
+                    if n == 1 { "it" } else { "them" }
+                )?;
+                if worst.is_finite() && worst > 0.0 {
+                    write!(
+                        f,
+                        ": the centre could lie up to {:.1} cm away with as good a fit",
+                        worst * 100.0
+                    )?;
+                } else {
+                    write!(f, ": anywhere along it fits as well")?;
                 }
-                write!(f, " (parent's tentative frame); fixed by the {fixed_by}")?;
+                write!(f, "; placed there by the {fixed_by}")?;
                 if *prior_unavailable {
-                    write!(f, " (the model's prior was unavailable)")?;
+                    write!(f, " (the model's prior was unavailable in this trial)")?;
                 }
-                Ok(())
+                write!(f, " [direction{} in the parent's tentative frame:", if n == 1 { "" } else { "s" })?;
+                for a in axes_parent {
+                    write!(f, " ({:.2}, {:.2}, {:.2})", a[0], a[1], a[2])?;
+                }
+                write!(f, "]")
             }
             Warning::WeaklyDetermined {
                 joint,
                 axes_parent,
                 shift_bound_m,
             } => {
-                write!(f, "joint {joint}: centre weakly determined along")?;
+                let worst = shift_bound_m.iter().copied().fold(0.0, f64::max);
+                write!(
+                    f,
+                    "joint {joint}: the trial moved this joint too little to fix its centre well — it could lie up to {:.1} cm from where it was put with as good a fit, and the model gives no prior; a functional calibration trial (the joint moved through a wide range in several planes), a prior in the model, or the regression centre (centre = \"regression\") fixes it [weak direction{} in the parent's tentative frame:",
+                    worst * 100.0,
+                    if axes_parent.len() == 1 { "" } else { "s" }
+                )?;
                 for (a, b) in axes_parent.iter().zip(shift_bound_m) {
                     write!(
                         f,
-                        " ({:.2}, {:.2}, {:.2}) [could shift {:.1} cm]",
+                        " ({:.2}, {:.2}, {:.2}) up to {:.1} cm",
                         a[0],
                         a[1],
                         a[2],
                         b * 100.0
                     )?;
                 }
-                write!(f, " (parent's tentative frame); no prior in the model to fix it")
+                write!(f, "]")
             }
             Warning::FarCentre {
                 joint,
@@ -162,6 +205,23 @@ impl std::fmt::Display for Warning {
                 frames,
                 of,
             } => write!(f, "segment {segment}: no pose in {frames} of {of} frames"),
+            Warning::OptionalMarkersAbsent { segment, markers } => write!(
+                f,
+                "segment {segment}: optional marker{} {} absent from the trial (no v-marker for {}; the fit did without)",
+                if markers.len() == 1 { "" } else { "s" },
+                markers.join(", "),
+                if markers.len() == 1 { "it" } else { "them" }
+            ),
+            Warning::RegressionDisagrees {
+                joint,
+                method,
+                distance_m,
+            } => write!(
+                f,
+                "joint {joint}: the centre from this trial's motion is {:.1} mm from the {method} regression's, more than the regression's own error (about {:.0} mm): one of them is wrong — usually the motion did not move the joint enough; a functional calibration trial, or centre = \"regression\" on the joint, settles it",
+                distance_m * 1e3,
+                REGRESSION_DISAGREES_M * 1e3
+            ),
         }
     }
 }

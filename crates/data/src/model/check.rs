@@ -69,6 +69,7 @@ pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model
     let parent = parents(file, &index, &src)?;
     let file_joints = joints_of_file(file, &index, &parent, &point_home, &src)?;
     let weights = marker_weights(file, &src)?;
+    optional_markers(file, &frames, &src)?;
     let order = parents_first(&parent);
     let (mut segments, joints) =
         assemble(file, &order, &parent, frames, weights, &file_joints, &src)?;
@@ -500,6 +501,54 @@ fn parents_first(parent: &[Option<usize>]) -> Vec<usize> {
     order
 }
 
+/// `optional` markers: markers of their segment, and not needed by its frame (a triad's
+/// points; a cluster keeps at least three markers that are not optional).
+fn optional_markers(
+    file: &ModelFile,
+    frames: &[FrameMethod],
+    src: &Source,
+) -> Result<(), ModelError> {
+    for (s, frame) in file.segments.iter().zip(frames) {
+        let Some(opt) = &s.optional else { continue };
+        let seg = s.name.get_ref();
+        let markers = s.markers.get_ref();
+        for m in opt.get_ref() {
+            if !markers.contains(m) {
+                return Err(src.err(
+                    Some(opt.span()),
+                    format!(
+                        "segment {seg}: optional marker {m:?} is not one of its markers ({})",
+                        markers.join(", ")
+                    ),
+                ));
+            }
+            if let FrameMethod::Triad(points) = frame {
+                if points.iter().any(|p| p.markers().contains(&m.as_str())) {
+                    return Err(src.err(
+                        Some(opt.span()),
+                        format!(
+                            "segment {seg}: marker {m:?} makes its triad, so it cannot be optional"
+                        ),
+                    ));
+                }
+            }
+        }
+        if matches!(frame, FrameMethod::Cluster) {
+            let required = markers
+                .iter()
+                .filter(|m| !opt.get_ref().contains(m))
+                .count();
+            if required < 3 {
+                return Err(src.err(
+                    Some(opt.span()),
+                    format!("segment {seg}: a cluster frame needs three markers that are not optional; {required} are"),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Marker weights of the global solver, per segment in file order: 1 for each marker, or the
 /// positive number its `weights` table gives it.
 fn marker_weights(file: &ModelFile, src: &Source) -> Result<Vec<Vec<f64>>, ModelError> {
@@ -567,6 +616,11 @@ fn assemble(
                 name: s.name.get_ref().clone(),
                 parent: parent[old].map(|p| new_index[p]),
                 markers: s.markers.get_ref().clone(),
+                optional: s
+                    .optional
+                    .as_ref()
+                    .map(|l| l.get_ref().clone())
+                    .unwrap_or_default(),
                 frame: frames[old].take().unwrap_or(FrameMethod::Cluster),
                 landmarks: s
                     .landmarks

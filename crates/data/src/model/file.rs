@@ -54,6 +54,10 @@
 //!   undetermined (e.g. `mid(LE, ME)` for a knee that only flexes). `parent` and `child` must match
 //!   the segment tree. A non-root segment without a `[[joint]]` table gets a joint named
 //!   `<parent>-<child>` without prior.
+//! - **`optional`** (optional): markers of the segment a trial may lack, e.g.
+//!   `optional = ["HF"]` for a marker used only for validation (its v-marker). The segment's
+//!   frame may not need them (a triad's points, or a cluster segment's markers when fewer than
+//!   three others would remain); a fit of a trial without them reports them absent.
 //! - **`landmarks`** (optional): anatomical landmarks of the segment's bone that are not part of
 //!   its tentative frame, e.g. epicondyle markers worn only in a static trial. They may be named
 //!   in priors and anatomical frames; in a trial without them, static calibration
@@ -135,6 +139,8 @@ pub(crate) struct SegmentFile {
     pub frame: Spanned<toml::Value>,
     #[serde(default)]
     pub landmarks: Option<Spanned<Vec<String>>>,
+    #[serde(default)]
+    pub optional: Option<Spanned<Vec<String>>>,
     #[serde(default)]
     pub anatomical: Option<Spanned<AnatomicalFile>>,
     #[serde(default)]
@@ -380,6 +386,12 @@ impl Model {
                     ));
                 }
                 FrameMethod::Cluster => out.push_str("frame = \"cluster\"\n"),
+            }
+            if !s.optional.is_empty() {
+                out.push_str(&format!(
+                    "optional = {}\n",
+                    quoted_list(s.optional.iter().map(|m| m.as_str()))
+                ));
             }
             if !s.landmarks.is_empty() {
                 out.push_str(&format!(

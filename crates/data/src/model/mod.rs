@@ -100,6 +100,10 @@ pub struct Segment {
     pub parent: Option<usize>,
     /// Markers attached to the segment, by model name.
     pub markers: Vec<String>,
+    /// Those of [`Segment::markers`] a trial may lack without stopping the fit: markers the
+    /// segment's frame does not need (a validation marker such as the paper's HF, whose only
+    /// use is its v-marker). A fit of a trial without one reports it absent. Empty by default.
+    pub optional: Vec<String>,
     /// How its tentative frame is made.
     pub frame: FrameMethod,
     /// Anatomical landmarks of the segment's bone that are not used for its tentative frame

@@ -129,7 +129,7 @@ pub fn add_dynamics_points(out: &mut Trial, d: &Dynamics) -> Result<(), String> 
     Ok(())
 }
 
-/// [`write`], with the joint moments and powers of `dynamics` added when given.
+/// [`write`](fn@write), with the joint moments and powers of `dynamics` added when given.
 pub fn write_with_dynamics(
     path: &Path,
     trial: &Trial,

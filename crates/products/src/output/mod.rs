@@ -42,7 +42,7 @@ pub use tables::{
     angles_csv, joint_centre_trial, poses_csv, vmarker_trial, write_joint_centres_trc,
     write_vmarkers_trc,
 };
-pub use text::{summary_text, summary_text_noting};
+pub use text::{clinical_text, summary_text, summary_text_noting};
 
 /// The names of the files linkfit writes into an output folder: the one list that the writers
 /// and `--force` (which removes exactly these) share.

@@ -33,7 +33,14 @@ pub fn summary_text_noting(fit: &Fit, note: &dyn Fn(&Warning) -> Option<String>)
         .map(|g| format!("{} {}", g.name, g.method.as_str()))
         .collect();
     let _ = writeln!(s, "tentative frames: {}", methods.join(", "));
-    let _ = writeln!(s, "\njoint    residual RMS   condition   frames used");
+    if fit.joints.is_empty() {
+        let _ = writeln!(
+            s,
+            "\nno joints: the model has one segment, so Step 2 estimates nothing and no length is defined"
+        );
+    } else {
+        let _ = writeln!(s, "\njoint    residual RMS   condition   frames used");
+    }
     for j in &fit.joints {
         let sol = &j.solution;
         let cond = sol
@@ -53,14 +60,16 @@ pub fn summary_text_noting(fit: &Fit, note: &dyn Fn(&Warning) -> Option<String>)
             }
         );
     }
-    let _ = writeln!(s, "\nsegment  length");
-    for g in &fit.segments {
+    if !fit.joints.is_empty() {
+        let _ = writeln!(s, "\nsegment  length");
+    }
+    for g in fit.segments.iter().filter(|_| !fit.joints.is_empty()) {
         match g.length_m {
             Some(l) => {
                 let _ = writeln!(s, "{:<8} {:.1} cm", g.name, l * 100.0);
             }
             None => {
-                let _ = writeln!(s, "{:<8} -", g.name);
+                let _ = writeln!(s, "{:<8} - (no distal joint)", g.name);
             }
         }
     }
@@ -104,6 +113,51 @@ pub fn summary_text_noting(fit: &Fit, note: &dyn Fn(&Warning) -> Option<String>)
                 None => writeln!(s, "  - {w}"),
             }
             .ok();
+        }
+    }
+    s
+}
+
+/// The clinical angles of `kin` at a glance: per joint of known kind, each angle's minimum,
+/// maximum and range over the frames where it exists (degrees, the signs of `angles.csv`).
+/// Empty when no joint has a clinical kind.
+pub fn clinical_text(kin: &linkfit_core::estimate::Kinematics) -> String {
+    let mut s = String::new();
+    for j in &kin.joints {
+        let columns = j.clinical_columns();
+        if columns.len() != 3 {
+            continue;
+        }
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for t in 0..j.euler.len() {
+            if let Some(c) = j.clinical(t, kin.sequence) {
+                for k in 0..3 {
+                    let d = c[k].to_degrees();
+                    lo[k] = lo[k].min(d);
+                    hi[k] = hi[k].max(d);
+                }
+            }
+        }
+        if s.is_empty() {
+            let _ = writeln!(
+                s,
+                "\nclinical angles (deg)              min      max    range"
+            );
+        }
+        for k in 0..3 {
+            if lo[k].is_finite() {
+                let _ = writeln!(
+                    s,
+                    "{:<30} {:>8.1} {:>8.1} {:>8.1}",
+                    columns[k],
+                    lo[k],
+                    hi[k],
+                    hi[k] - lo[k]
+                );
+            } else {
+                let _ = writeln!(s, "{:<30} no frame", columns[k]);
+            }
         }
     }
     s

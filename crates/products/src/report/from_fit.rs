@@ -338,6 +338,7 @@ fn segment_of(w: &linkfit_core::estimate::Warning) -> Option<&str> {
     match w {
         W::FragileTriad { segment, .. }
         | W::ClusterMarkersUnused { segment, .. }
+        | W::OptionalMarkersAbsent { segment, .. }
         | W::FramesMissing { segment, .. } => Some(segment),
         // The others name their joint (`Warning::joint`).
         _ => None,
