@@ -273,7 +273,23 @@ fn exact_data_recovered_by_any_triad_and_the_cluster_under_any_orientation() {
 
 #[test]
 fn the_paper_pelvis_triad_is_flagged_fragile() {
-    let (trial, _) = simulate(Setup::default());
+    // Rigid, noise-free markers: the triangle never changes shape, so even the paper's pelvis
+    // triad turns exactly with its markers — not fragile on this trial.
+    let (rigid, _) = simulate(Setup::default());
+    let f = fit(&rigid, &builtin::paper_right_leg(), &FitOptions::default()).unwrap();
+    assert!(
+        !f.warnings
+            .iter()
+            .any(|w| matches!(w, Warning::FragileTriad { .. })),
+        "{:?}",
+        f.warnings
+    );
+    // 1 mm of marker noise, as on a real recording: the pelvis triad's frame turns by several
+    // degrees more than its markers do; every other triad stays sound.
+    let (trial, _) = simulate(Setup {
+        noise_m: 0.001,
+        ..Setup::default()
+    });
     let f = fit(&trial, &builtin::paper_right_leg(), &FitOptions::default()).unwrap();
     // r-ASIS, l-ASIS, mid-PSIS is isosceles here: incenter 6.6 mm from the centroid.
     let fragile: Vec<_> = f
@@ -283,8 +299,13 @@ fn the_paper_pelvis_triad_is_flagged_fragile() {
             Warning::FragileTriad {
                 segment,
                 incenter_centroid_m,
+                orientation_error_deg,
                 ..
-            } => Some((segment.clone(), *incenter_centroid_m)),
+            } => Some((
+                segment.clone(),
+                *incenter_centroid_m,
+                *orientation_error_deg,
+            )),
             _ => None,
         })
         .collect();
@@ -294,7 +315,14 @@ fn the_paper_pelvis_triad_is_flagged_fragile() {
     let h: f64 = (0.16f64 * 0.16 + 0.02 * 0.02).sqrt();
     let leg = (0.12f64 * 0.12 + h * h).sqrt();
     let inradius = 0.5 * 0.24 * h / ((0.24 + 2.0 * leg) / 2.0);
-    assert!((fragile[0].1 - (inradius - h / 3.0)).abs() < 1e-9);
+    // The mean triangle of noisy markers: its sides' noise bias is micrometres.
+    assert!((fragile[0].1 - (inradius - h / 3.0)).abs() < 1e-4);
+    // About atan(0.8 mm / 6.6 mm) ≈ 7° of x' noise from 1 mm on each marker.
+    assert!(
+        fragile[0].2 > 3.0 && fragile[0].2 < 15.0,
+        "{}",
+        fragile[0].2
+    );
     assert!(f.warnings.iter().any(|w| w.to_string().contains("cluster")));
 }
 

@@ -12,9 +12,12 @@ fn scratch(name: &str) -> PathBuf {
 }
 
 fn walk(dir: &Path, name: &str) -> PathBuf {
+    // 1 mm of marker noise: the paper's pelvis triad is then fragile (its frame turns by
+    // several degrees more than its markers do).
     let sim = linkfit::simulate::simulate(&linkfit::simulate::SimOptions {
         frames: 120,
         rate_hz: 100.0,
+        noise_sd_m: 0.001,
         ..Default::default()
     })
     .unwrap();

@@ -387,8 +387,10 @@ fn label_map_errors_and_unknown_targets() {
 
 #[test]
 fn triad_check_flags_the_paper_pelvis_and_passes_the_others() {
+    // With 1 mm of marker noise, as on a real recording: fragility is judged on the trial.
     let sim = linkfit::simulate::simulate(&linkfit::simulate::SimOptions {
         frames: 300,
+        noise_sd_m: 0.001,
         ..Default::default()
     })
     .unwrap();
@@ -399,7 +401,7 @@ fn triad_check_flags_the_paper_pelvis_and_passes_the_others() {
     // The simulated pelvis triangle: incenter 7.7 mm from its centroid (by hand from the
     // simulator's geometry: legs 0.1921 m, base 0.24 m, height 0.1513 m).
     assert!(
-        (c[0].incenter_centroid_m - 0.0077).abs() < 0.0002,
+        (c[0].incenter_centroid_m - 0.0077).abs() < 0.0005,
         "{:?}",
         c[0]
     );

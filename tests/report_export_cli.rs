@@ -132,6 +132,10 @@ fn fit_then_report_and_export_from_the_folder() {
     linkfit::io::write_trial(&trial_path, &short).unwrap();
     let run = linkfit(&["export", &s(&out), "--to", "bvh"]);
     assert_eq!(run.status.code(), Some(1));
-    assert!(text(&run).contains("the trial changed"), "{}", text(&run));
+    assert!(
+        text(&run).contains("changed since the fit"),
+        "{}",
+        text(&run)
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -159,10 +159,15 @@ fn qualisys_report_opens_offline_and_checks_itself() {
     let data = check_report("qualisys-triad", &trial, None, None, None);
     assert_eq!(data.trial_name, "Qualisys.c3d");
     assert_eq!(data.model_name, "paper-right-leg");
-    assert!(data.joints[0]
+    // A segment's warning is in the segments' table, not in a joint's row.
+    assert!(data.segments[0]
         .warnings
         .iter()
         .any(|w| w.contains("fragile triad")));
+    assert!(data
+        .joints
+        .iter()
+        .all(|j| j.warnings.iter().all(|w| !w.contains("fragile triad"))));
     assert!(data.skin.is_none());
     // The cluster fit of every segment's markers with the thigh's skin grid: the README's
     // screenshot.

@@ -147,7 +147,8 @@ fn the_csv_series_and_the_json_grid_agree() {
     for line in lines {
         let f: Vec<&str> = line.split(',').collect();
         assert_eq!(f.len(), 29);
-        assert_eq!(f[0].parse::<usize>().unwrap(), rows);
+        // The file's frame numbers: the simulated trial starts at frame 1.
+        assert_eq!(f[0].parse::<usize>().unwrap(), rows + 1);
         for (m, v) in max.iter_mut().zip(&f[2..]) {
             *m = m.max(v.parse::<f64>().unwrap().abs());
         }

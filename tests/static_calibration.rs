@@ -34,6 +34,7 @@ frame = "cluster""#,
         )
         .replace(
             r#"markers = ["TT", "HF", "LM", "MM"]
+optional = ["HF"]                 # validation only (its v-marker): a trial may lack it
 frame = { triad = ["TT", "LM", "MM"] }"#,
             r#"markers = ["TT", "HF", "LM"]
 landmarks = ["MM"]

@@ -171,6 +171,15 @@ pub fn read_recording(path: &Path) -> Result<Recording, linkfit_io::Error> {
         let e = std::io::Error::new(std::io::ErrorKind::NotFound, msg);
         return Err(Error::new(path, ErrorKind::Os(e)));
     }
+    if matches!(
+        linkfit_io::FileKind::from_path(path),
+        Ok(linkfit_io::FileKind::Csv)
+    ) {
+        return Err(Error::new(
+            path,
+            ErrorKind::Unsupported("CSV is an output format; read C3D or TRC".into()),
+        ));
+    }
     if !linkfit_io::is_trial_file(path) {
         return Err(Error::new(path, ErrorKind::NotATrial));
     }

@@ -24,6 +24,7 @@
 //! angle lies in [-90°, 90°] and never moves.) The posture is unchanged by the unwrapping.
 
 use linkfit_core::estimate::{EulerAngles, Fit, FrameKind, Kinematics, Sequence};
+use nalgebra::{Matrix3, Vector3};
 
 /// The Euler components' names.
 pub const EULER_COMPONENTS: [&str; 3] = ["phi", "theta", "psi"];
@@ -157,33 +158,78 @@ impl<'a> AngleSource<'a> {
 
     /// Every link's Euler angles in the lab: its posture `A` (global; anatomical with the
     /// kinematics), in the model's segment order.
+    ///
+    /// The postures are taken relative to the lab's axes relabelled in the anatomical
+    /// convention ([`lab_reference`]): y the lab's vertical axis, x its horizontal axis nearest
+    /// the root segment's mean anterior direction, z = x × y. So a level pelvis facing along
+    /// a lab axis reads about (0, 0, 0) whatever the lab calls up, and the angles read as the
+    /// segment's obliquity (φ), rotation (θ) and tilt (ψ) in the lab.
     pub fn link_angles(&self) -> Vec<AngleTrack> {
-        match self.kinematics {
-            Some(k) => k
-                .segments
-                .iter()
-                .map(|s| {
-                    euler_track(
-                        &s.name,
-                        k.sequence,
-                        s.poses.iter().map(|p| p.map(|p| p.rotation)),
-                    )
-                })
-                .collect(),
-            None => self
-                .fit
-                .segments
-                .iter()
-                .map(|s| {
-                    euler_track(
-                        &s.name,
-                        Sequence::Xyz,
-                        s.link.iter().map(|p| p.map(|p| p.rotation)),
-                    )
-                })
-                .collect(),
-        }
+        let (seq, postures): (Sequence, Vec<(&str, Vec<Option<Matrix3<f64>>>)>) =
+            match self.kinematics {
+                Some(k) => (
+                    k.sequence,
+                    k.segments
+                        .iter()
+                        .map(|s| {
+                            (
+                                s.name.as_str(),
+                                s.poses.iter().map(|p| p.map(|p| p.rotation)).collect(),
+                            )
+                        })
+                        .collect(),
+                ),
+                None => (
+                    Sequence::Xyz,
+                    self.fit
+                        .segments
+                        .iter()
+                        .map(|s| {
+                            (
+                                s.name.as_str(),
+                                s.link.iter().map(|p| p.map(|p| p.rotation)).collect(),
+                            )
+                        })
+                        .collect(),
+                ),
+            };
+        let lab = postures
+            .first()
+            .map_or_else(Matrix3::identity, |(_, root)| lab_reference(root));
+        postures
+            .iter()
+            .map(|(name, ps)| euler_track(name, seq, ps.iter().map(|a| a.map(|a| lab.tr_mul(&a)))))
+            .collect()
     }
+}
+
+/// The lab's axes relabelled in the anatomical convention, as columns in lab coordinates: y the
+/// lab axis (±x, ±y or ±z) nearest the mean of the root's y axes (proximal: up), x the
+/// horizontal lab axis nearest the mean of its x axes (anterior), z = x × y. The identity when
+/// the root has no posture.
+pub fn lab_reference(root: &[Option<Matrix3<f64>>]) -> Matrix3<f64> {
+    let (mut x, mut y) = (Vector3::zeros(), Vector3::zeros());
+    for a in root.iter().flatten() {
+        x += a.column(0);
+        y += a.column(1);
+    }
+    if y.norm() == 0.0 {
+        return Matrix3::identity();
+    }
+    let snap = |v: &Vector3<f64>, skip: Option<usize>| -> Vector3<f64> {
+        let k = (0..3)
+            .filter(|&k| Some(k) != skip)
+            .max_by(|&a, &b| v[a].abs().total_cmp(&v[b].abs()))
+            .unwrap_or(0);
+        let mut e = Vector3::zeros();
+        e[k] = if v[k] < 0.0 { -1.0 } else { 1.0 };
+        e
+    };
+    let up = snap(&y, None);
+    let vertical = (0..3).find(|&k| up[k] != 0.0);
+    let forward = snap(&x, vertical);
+    let right = forward.cross(&up);
+    Matrix3::from_columns(&[forward, up, right])
 }
 
 /// The Euler angles of `postures` in `seq`.

@@ -207,7 +207,10 @@ impl ReportData {
             .collect();
         let source = AngleSource::new(fit, kinematics);
         d.frames = source.frames_label().to_string();
-        d.angles_caption = format!("{}, degrees", source.describe());
+        d.angles_caption = format!(
+            "{}, degrees; a segment \"in the lab\": its posture relative to the lab's axes taken as x forward, y up, z to the right (a level segment facing along a lab axis reads 0, 0, 0)",
+            source.describe()
+        );
         let euler = euler_components(source.sequence());
         let series = |a: AngleTrack, name: String| AngleSeries {
             components: if a.clinical {

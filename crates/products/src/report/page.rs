@@ -284,13 +284,11 @@ fn trajectory_section(h: &mut String, d: &ReportData) {
 fn error_section(h: &mut String, d: &ReportData) {
     h.push_str("<section id=\"errors\"><h2>V-marker errors <span class=\"fig\">cf. paper Fig. 3c, Eq. 8</span></h2><div class=\"split\">");
     let chosen = chosen_markers(d);
-    let mut p = Plot::new(
-        "distance between marker and v-marker",
-        "time (s)",
-        "error (cm)",
-    );
-    p.width = 620.0;
-    p.height = 280.0;
+    let mut p = Plot::new("marker to v-marker distance", "time (s)", "error (cm)");
+    // Drawn in a half-width column (the angle plots in a third each): this width scales its
+    // text as theirs is scaled on the page.
+    p.width = 560.0;
+    p.height = 300.0;
     p.time_cursor = true;
     p.max_points = PLOT_MAX_POINTS;
     for (i, l) in chosen.iter().enumerate() {

@@ -103,8 +103,8 @@ impl Plot {
     /// The SVG text.
     pub fn render(&self) -> String {
         let (w, h) = (self.width.max(120.0), self.height.max(90.0));
-        let (ml, mr, mt, mb) = (54.0, 14.0, 30.0, 38.0);
-        let (pw, ph) = (w - ml - mr, h - mt - mb);
+        let (mr, mt, mb) = (14.0, 30.0, 38.0);
+        let ph = h - mt - mb;
         let range = self.data_range();
         let mut s = String::with_capacity(4096);
         let class = if range.is_some() {
@@ -121,6 +121,17 @@ impl Plot {
         let (y_lo, y_hi) = widen(y_lo, y_hi);
         let yt = nice_ticks(y_lo, y_hi, ((ph / 40.0) as usize).clamp(3, 8));
         let (y_lo, y_hi) = (y_lo.min(yt.lo), y_hi.max(yt.hi));
+        // The left margin holds the rotated y label (centred at x = 13) and, right-aligned
+        // beside it, the longest tick label (about 6.5 px a character at the page's 11 px):
+        // wide enough that the two never overlap.
+        let widest = yt
+            .values
+            .iter()
+            .map(|v| fmt_tick(*v, yt.step).chars().count())
+            .max()
+            .unwrap_or(1);
+        let ml = (28.0 + 6.5 * widest as f64).max(54.0);
+        let pw = w - ml - mr;
         let xt = nice_ticks(x_lo, x_hi, ((pw / 80.0) as usize).clamp(3, 9));
         // The x axis spans the data exactly (time from the first to the last frame), so the
         // nice ticks below and above it would fall outside the plot: draw only those inside.
