@@ -165,34 +165,33 @@ impl<'a> AngleSource<'a> {
     /// a lab axis reads about (0, 0, 0) whatever the lab calls up, and the angles read as the
     /// segment's obliquity (φ), rotation (θ) and tilt (ψ) in the lab.
     pub fn link_angles(&self) -> Vec<AngleTrack> {
-        let (seq, postures): (Sequence, Vec<(&str, Vec<Option<Matrix3<f64>>>)>) =
-            match self.kinematics {
-                Some(k) => (
-                    k.sequence,
-                    k.segments
-                        .iter()
-                        .map(|s| {
-                            (
-                                s.name.as_str(),
-                                s.poses.iter().map(|p| p.map(|p| p.rotation)).collect(),
-                            )
-                        })
-                        .collect(),
-                ),
-                None => (
-                    Sequence::Xyz,
-                    self.fit
-                        .segments
-                        .iter()
-                        .map(|s| {
-                            (
-                                s.name.as_str(),
-                                s.link.iter().map(|p| p.map(|p| p.rotation)).collect(),
-                            )
-                        })
-                        .collect(),
-                ),
-            };
+        let (seq, postures): (Sequence, Vec<(&str, Postures)>) = match self.kinematics {
+            Some(k) => (
+                k.sequence,
+                k.segments
+                    .iter()
+                    .map(|s| {
+                        (
+                            s.name.as_str(),
+                            s.poses.iter().map(|p| p.map(|p| p.rotation)).collect(),
+                        )
+                    })
+                    .collect(),
+            ),
+            None => (
+                Sequence::Xyz,
+                self.fit
+                    .segments
+                    .iter()
+                    .map(|s| {
+                        (
+                            s.name.as_str(),
+                            s.link.iter().map(|p| p.map(|p| p.rotation)).collect(),
+                        )
+                    })
+                    .collect(),
+            ),
+        };
         let lab = postures
             .first()
             .map_or_else(Matrix3::identity, |(_, root)| lab_reference(root));
@@ -202,6 +201,9 @@ impl<'a> AngleSource<'a> {
             .collect()
     }
 }
+
+/// A segment's posture per frame, `None` where it has none.
+type Postures = Vec<Option<Matrix3<f64>>>;
 
 /// The lab's axes relabelled in the anatomical convention, as columns in lab coordinates: y the
 /// lab axis (±x, ±y or ±z) nearest the mean of the root's y axes (proximal: up), x the
