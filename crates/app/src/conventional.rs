@@ -236,6 +236,8 @@ pub struct Inputs<'a> {
     pub static_trial: Option<(Trial, Option<Parameters>)>,
     /// What the conditioning found in the trial.
     pub conditioning: linkfit_core::condition::ConditionReport,
+    /// `(file label, model marker)` for every label renamed to the model's names.
+    pub renamed_labels: Vec<(String, String)>,
 }
 
 /// Fits the trial of `inputs` with the conventional model `model` (its
@@ -252,6 +254,7 @@ pub fn run(
         params,
         static_trial,
         conditioning,
+        renamed_labels,
     } = inputs;
     use linkfit_data::SolverChoice;
     if req.solver == SolverChoice::Global || req.compare_solvers {
@@ -539,6 +542,8 @@ pub fn run(
         dynamics,
         read_warnings: Vec::new(),
         conventional: Some(output),
+        renamed_labels,
+        input_files: Vec::new(),
     })
 }
 

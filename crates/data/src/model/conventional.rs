@@ -170,6 +170,12 @@ impl ConventionalDef {
             name: n.into(),
             parent,
             markers: roles.iter().map(|r| self.marker(r)).collect(),
+            // The posterior pelvis is the PSIS pair or the sacrum; the heel is the static's.
+            optional: roles
+                .iter()
+                .filter(|r| ["LPSI", "RPSI", "SACR", "LHEE", "RHEE"].contains(r))
+                .map(|r| self.marker(r))
+                .collect(),
             frame: FrameMethod::Cluster,
             landmarks: vec![],
             anatomical: None,

@@ -15,7 +15,7 @@ pub mod inertia;
 pub mod labels;
 pub mod measurements;
 
-pub use error::ModelError;
+pub use error::{FileRole, ModelError};
 pub use file::{from_toml_str, load, load_file};
 pub use inertia::{BsipPart, BsipTable, InertiaDef, MassSpec};
 pub use labels::LabelMap;
@@ -107,6 +107,10 @@ pub struct Segment {
     pub parent: Option<usize>,
     /// Markers attached to the segment, by model name.
     pub markers: Vec<String>,
+    /// Those of [`Segment::markers`] a trial may lack without stopping the fit: markers the
+    /// segment's frame does not need (a validation marker such as the paper's HF, whose only
+    /// use is its v-marker). A fit of a trial without one reports it absent. Empty by default.
+    pub optional: Vec<String>,
     /// How its tentative frame is made.
     pub frame: FrameMethod,
     /// Anatomical landmarks of the segment's bone that are not used for its tentative frame
@@ -165,7 +169,7 @@ pub struct AxisDef {
     pub to: Point,
 }
 
-/// A declarative anatomical frame (DESIGN.md, Step 3): an origin, a first axis along
+/// A declarative anatomical frame (docs/method.md, Step 3): an origin, a first axis along
 /// `unit(to - from)`, a second axis along the part of its direction orthogonal to the first
 /// (`orth(v)`), and the third completing a right-handed frame.
 #[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]

@@ -212,7 +212,7 @@ pub fn write_fitted(
     linkfit_io::c3d::write_with_parameters(path, &out, parameters)
 }
 
-/// [`write`], with the joint moments and powers of `dynamics` added when given.
+/// [`write`](fn@write), with the joint moments and powers of `dynamics` added when given.
 pub fn write_with_dynamics(
     path: &Path,
     trial: &Trial,

@@ -13,7 +13,7 @@
 //!   `LKNE`, `LTIB`, `LANK`, `LTOE`, `LHEE`...), a `[conventional]` model
 //!   ([`crate::model::conventional`]).
 //!
-//! The paper's models carry the anatomical frames of DESIGN.md's table (Step 3), joint kinds
+//! The paper's models carry the anatomical frames of docs/method.md's table (Step 3), joint kinds
 //! (hip, knee, ankle) and a Harrington hip regression for comparison with Step 2.
 
 use super::{file, Model};
@@ -91,6 +91,7 @@ mod tests {
                     name: "pelvis".into(),
                     parent: None,
                     markers: strings(&["r-ASIS", "l-ASIS", "r-PSIS", "l-PSIS"]),
+                    optional: Vec::new(),
                     frame: FrameMethod::Triad([
                         m("r-ASIS"),
                         m("l-ASIS"),
@@ -105,6 +106,7 @@ mod tests {
                     name: "thigh".into(),
                     parent: Some(0),
                     markers: strings(&["GT", "LE", "ME"]),
+                    optional: Vec::new(),
                     frame: FrameMethod::Triad([m("GT"), m("LE"), m("ME")]),
                     landmarks: vec![],
                     anatomical: None,
@@ -115,6 +117,7 @@ mod tests {
                     name: "shank".into(),
                     parent: Some(1),
                     markers: strings(&["TT", "HF", "LM", "MM"]),
+                    optional: strings(&["HF"]),
                     frame: FrameMethod::Triad([m("TT"), m("LM"), m("MM")]),
                     landmarks: vec![],
                     anatomical: None,
@@ -125,6 +128,7 @@ mod tests {
                     name: "foot".into(),
                     parent: Some(2),
                     markers: strings(&["CT", "MTP2", "MTP5"]),
+                    optional: Vec::new(),
                     frame: FrameMethod::Triad([m("CT"), m("MTP2"), m("MTP5")]),
                     landmarks: vec![],
                     anatomical: None,
