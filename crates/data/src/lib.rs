@@ -15,5 +15,7 @@ pub mod request;
 pub mod trial;
 
 pub use model::Model;
-pub use request::{AngleSequence, DynamicsRequest, FitRequest, MomentFrame, PlateAssignment};
+pub use request::{
+    AngleSequence, DynamicsRequest, EventChoice, FitRequest, MomentFrame, PlateAssignment,
+};
 pub use trial::{Markers, Trial};

@@ -52,6 +52,41 @@ pub struct FitRequest {
     /// Inverse dynamics, when asked for (`--dynamics`).
     #[serde(default)]
     pub dynamics: Option<DynamicsRequest>,
+    /// Where the gait events of the cycles come from (`--events`).
+    #[serde(default)]
+    pub events: EventChoice,
+}
+
+/// Where the gait events of the gait cycles come from (`--events`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum EventChoice {
+    /// The file's events when it holds gait events; else the force platforms for the steps on
+    /// them and the kinematics for the others; no cycles (and a note) when none of these is
+    /// possible.
+    #[default]
+    Auto,
+    /// The file's events (C3D `EVENT` group and header events) only.
+    File,
+    /// The force platforms only.
+    Plates,
+    /// The kinematics only (Zeni et al. 2008).
+    Kinematics,
+    /// No gait cycles.
+    None,
+}
+
+impl EventChoice {
+    /// `auto`, `file`, `plates`, `kinematics` or `none`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            EventChoice::Auto => "auto",
+            EventChoice::File => "file",
+            EventChoice::Plates => "plates",
+            EventChoice::Kinematics => "kinematics",
+            EventChoice::None => "none",
+        }
+    }
 }
 
 /// The frame in which `dynamics.csv` resolves joint forces and moments (`--moments-in`).
@@ -134,6 +169,7 @@ impl FitRequest {
             fill_gaps: None,
             lowpass_hz: None,
             dynamics: None,
+            events: EventChoice::Auto,
         }
     }
 

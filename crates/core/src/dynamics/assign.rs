@@ -156,7 +156,7 @@ fn segment_markers(model: &Model, trial: &Trial, seg: usize) -> Vec<usize> {
 }
 
 /// Distance (m) from `p` to the convex hull of `pts` (2-D), 0 inside.
-fn distance_to_hull(p: [f64; 2], pts: &[[f64; 2]]) -> f64 {
+pub fn distance_to_hull(p: [f64; 2], pts: &[[f64; 2]]) -> f64 {
     if pts.is_empty() {
         return f64::INFINITY;
     }
