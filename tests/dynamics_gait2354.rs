@@ -15,25 +15,15 @@
 //! to show how much of the difference the inertial parameters make. The README explains the rest
 //! (hip and knee centres, joint axes).
 
+mod common;
+
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-/// The data folder, or `None` after saying so (and failing under `LINKFIT_REQUIRE_ALL=1`).
+/// The Gait2354 folder of the shared recordings, or `None` after a visible skip.
 fn folder() -> Option<PathBuf> {
-    let base = std::env::var_os("LINKFIT_DATA")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data"));
-    let p = base.join("opensim-models/Pipelines/Gait2354_Simbody");
-    if p.join("subject01_walk1_grf.mot").exists() {
-        return Some(p);
-    }
-    let msg = format!("skipping: {} absent (set LINKFIT_DATA)", p.display());
-    if std::env::var_os("LINKFIT_REQUIRE_ALL").is_some_and(|v| v == "1") {
-        panic!("{msg}, and LINKFIT_REQUIRE_ALL=1");
-    }
-    eprintln!("{msg}");
-    None
+    common::need::data_file("opensim-models/Pipelines/Gait2354_Simbody")
 }
 
 fn temp_dir(tag: &str) -> PathBuf {

@@ -9,37 +9,12 @@
 //! b with az0, which mirrors its centre of pressure through the plate centre (c3dio sample_26:
 //! linkfit's is under the foot, ezc3d's is not); the forces still agree there.
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use std::path::PathBuf;
 use std::process::Command;
 
 use linkfit::dynamics::plates::plate_samples;
-
-fn python() -> String {
-    std::env::var("LINKFIT_PYTHON").unwrap_or_else(|_| "python3".into())
-}
-
-fn ezc3d_available() -> bool {
-    Command::new(python())
-        .args(["-c", "import ezc3d"])
-        .current_dir(std::env::temp_dir())
-        .output()
-        .map(|o| o.status.success())
-        .unwrap_or(false)
-}
-
-fn skip(msg: &str) {
-    if std::env::var_os("LINKFIT_REQUIRE_ALL").is_some_and(|v| v == "1") {
-        panic!("{msg}, and LINKFIT_REQUIRE_ALL=1");
-    }
-    eprintln!("skipping: {msg}");
-}
-
-fn data() -> Option<PathBuf> {
-    let base = std::env::var_os("LINKFIT_DATA")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data"));
-    base.is_dir().then_some(base)
-}
 
 const SCRIPT: &str = r#"
 import json, sys
@@ -90,16 +65,14 @@ fn scale(unit: &str) -> f64 {
 
 #[test]
 fn linkfit_decodes_plates_as_ezc3d_does() {
-    if !ezc3d_available() {
-        skip("Python's ezc3d package is not installed (pip install ezc3d)");
+    let Some(base) = common::need::data_dir() else {
         return;
-    }
-    let Some(base) = data() else {
-        skip("the shared data folder is absent (set LINKFIT_DATA)");
+    };
+    let Some(python) = common::need::python_with("ezc3d", "ezc3d", None) else {
         return;
     };
     let paths: Vec<PathBuf> = FILES.iter().map(|(f, _)| base.join(f)).collect();
-    let out = Command::new(python())
+    let out = Command::new(&python)
         .arg("-c")
         .arg(SCRIPT)
         .args(&paths)

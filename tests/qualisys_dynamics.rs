@@ -6,6 +6,8 @@
 //! The file carries no body mass: the run assumes 70 kg (its single-support vertical force peaks
 //! at 808 and 840 N, about 1.2 body weights for such a mass).
 
+mod common;
+
 use std::path::{Path, PathBuf};
 
 use linkfit::dynamics::Dynamics;
@@ -13,19 +15,7 @@ use linkfit::report::svg::{Line, Plot};
 use linkfit::FitRequest;
 
 fn data() -> Option<PathBuf> {
-    let base = std::env::var_os("LINKFIT_DATA")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data"));
-    let p = base.join("ezc3d-testFiles/Qualisys.c3d");
-    if p.exists() {
-        return Some(p);
-    }
-    let msg = format!("skipping: {} absent (set LINKFIT_DATA)", p.display());
-    if std::env::var_os("LINKFIT_REQUIRE_ALL").is_some_and(|v| v == "1") {
-        panic!("{msg}, and LINKFIT_REQUIRE_ALL=1");
-    }
-    eprintln!("{msg}");
-    None
+    common::need::data_file("ezc3d-testFiles/Qualisys.c3d")
 }
 
 /// Distance (m) on the floor from `p` to the polygon of points `q` (0 inside), by the edges.

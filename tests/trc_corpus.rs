@@ -12,19 +12,15 @@
 //!
 //! Tests skip, with a message, when the corpus is absent.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 
 use linkfit::io::trc;
 use linkfit::trial::LengthUnit;
 
 fn data_dir() -> Option<PathBuf> {
-    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
-    if d.is_dir() {
-        Some(d)
-    } else {
-        eprintln!("skipping: {} not found", d.display());
-        None
-    }
+    common::need::data_dir()
 }
 
 fn find_trc(dir: &Path, out: &mut Vec<PathBuf>) {
@@ -395,7 +391,7 @@ fn speed_60_markers_100k_frames() {
     use nalgebra::Vector3;
     let (n_m, n_f) = (60, 100_000);
     let labels = (0..n_m).map(|k| format!("M{k}")).collect();
-    let mut m = Markers::new(labels, n_f);
+    let mut m = Markers::new(labels, n_f).unwrap();
     let mut x: u64 = 1;
     for f in 0..n_f {
         for k in 0..n_m {
