@@ -51,7 +51,7 @@
 //! ```
 
 pub use linkfit_app::{batch, pipeline};
-pub use linkfit_core::{condition, dynamics, estimate, simulate, Fitted};
+pub use linkfit_core::{condition, cycles, dynamics, estimate, simulate, Fitted};
 pub use linkfit_data::{loads, model, request, trial};
 pub use linkfit_io as io;
 pub use linkfit_products::{export, inspect, output, report};

@@ -9,6 +9,7 @@
 //! fitted trial for the products layer.
 
 pub mod condition;
+pub mod cycles;
 pub mod dynamics;
 pub mod estimate;
 mod fitted;

@@ -20,6 +20,7 @@ use linkfit::batch::{self, BatchOptions};
 use linkfit::estimate::FrameChoice;
 use linkfit::model::labels::LabelMap;
 use linkfit::pipeline::{AngleSequence, FitRequest};
+use linkfit::request::EventChoice;
 
 /// Joint-angle sequence on the command line.
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -37,6 +38,22 @@ pub enum Frames {
     Triad,
     /// Least-squares rigid fit of all the segment's markers.
     Cluster,
+}
+
+/// Where gait events come from, on the command line.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Events {
+    /// The file's events; else the force platforms for the steps on them and the kinematics
+    /// for the rest; no cycles (with a note) when none of them gives any.
+    Auto,
+    /// The file's events (C3D EVENT group, header events) only.
+    File,
+    /// The force platforms only (vertical force through 20 N).
+    Plates,
+    /// The kinematics only (heel and toe relative to the pelvis, Zeni et al. 2008).
+    Kinematics,
+    /// No gait cycles.
+    None,
 }
 
 /// Arguments of `linkfit fit`.
@@ -88,6 +105,10 @@ pub struct Args {
     /// Inverse dynamics: --dynamics, --mass, --grf, --grf-setup, --plate, --moments-in.
     #[command(flatten)]
     pub dynamics: crate::dynamics_args::DynamicsArgs,
+    /// Gait events for the gait cycles (`cycles.csv`, `cycles.json`): see `Events`. With
+    /// `file`, `plates` or `kinematics`, a trial whose events make no cycle is an error.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub events: Events,
     /// Also write `OUT/report.html`, the self-contained HTML report.
     #[arg(long)]
     pub report: bool,
@@ -218,6 +239,13 @@ fn request(args: &Args, trial: &Path) -> FitRequest {
         fill_gaps: args.conditioning.fill_gaps,
         lowpass_hz: args.conditioning.lowpass,
         dynamics: args.dynamics.request(),
+        events: match args.events {
+            Events::Auto => EventChoice::Auto,
+            Events::File => EventChoice::File,
+            Events::Plates => EventChoice::Plates,
+            Events::Kinematics => EventChoice::Kinematics,
+            Events::None => EventChoice::None,
+        },
     }
 }
 

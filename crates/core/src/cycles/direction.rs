@@ -6,8 +6,8 @@
 //! - **up** is the lab axis (with its sign) nearest the mean direction from the feet (heel, else
 //!   toe) to the pelvis over the trial; with no foot data, +Z (and a note says so);
 //! - **the walking direction** at frame `t` is the horizontal direction of the pelvis's
-//!   displacement from `t − 0.5 s` to `t + 0.5 s` (clamped to the frames where the pelvis is
-//!   known): it follows a curved path, and the sway of one stride mostly cancels over the
+//!   displacement from `t − 0.5 s` to `t + 0.5 s` (shifted inwards at the ends of the frames
+//!   where the pelvis is known, so the window keeps its length): it follows a curved path, and the sway of one stride mostly cancels over the
 //!   window. When the pelvis does not progress (its net horizontal travel is below 0.15 m/s of
 //!   the trial's duration: a treadmill, a standing trial), the direction is the pelvis's
 //!   anterior axis made horizontal, when the model's anatomical pelvis frame gives one; then
@@ -108,16 +108,16 @@ pub fn progression(
 ) -> Result<Progression, String> {
     let n = pelvis.len();
     let mut notes = Vec::new();
-    let mut down = Vector3::zeros();
+    let mut rise = Vector3::zeros();
     for f in feet {
         for (p, q) in pelvis.iter().zip(f.iter()) {
             if let (Some(p), Some(q)) = (p, q) {
-                down += p - q;
+                rise += p - q;
             }
         }
     }
-    let (up, up_axis) = if down.norm() > 0.0 {
-        nearest_axis(&down)
+    let (up, up_axis) = if rise.norm() > 0.0 {
+        nearest_axis(&rise)
     } else {
         notes.push("no foot marker is seen with the pelvis: the lab's +z is taken as up".into());
         (Vector3::z(), "+z".to_string())
@@ -140,8 +140,10 @@ pub fn progression(
         let forward = (0..n)
             .map(|t| {
                 pelvis[t]?;
-                let a = after(t.saturating_sub(w).max(first));
-                let b = before((t + w).min(last));
+                // A full window where the trial allows, shifted inwards at its ends.
+                let b0 = (t.saturating_sub(w).max(first) + 2 * w).min(last);
+                let a0 = b0.saturating_sub(2 * w).max(first);
+                let (a, b) = (after(a0), before(b0));
                 let d = hz(pelvis[b]? - pelvis[a]?);
                 Some(if d.norm() > 0.05 && d.dot(&global) > 0.0 {
                     d.normalize()

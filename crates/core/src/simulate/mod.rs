@@ -57,6 +57,7 @@
 pub mod contact;
 mod rng;
 mod rotation;
+pub mod walk;
 
 use nalgebra::{Matrix3, Vector3};
 

@@ -377,6 +377,8 @@ pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model
                     .unwrap_or_default(),
                 anatomical: None,
                 inertia: None,
+                heel: None,
+                toe: None,
             }
         })
         .collect();
@@ -445,6 +447,15 @@ pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model
                 ));
             }
         }
+    }
+    // Heel and toe markers of feet (gait cycles).
+    for (new, &old) in order.iter().enumerate() {
+        let s = &file.segments[old];
+        let (heel, toe) = super::gait::heel_and_toe(s, &segments[new]).map_err(|(span, m)| {
+            err(Some(span), format!("segment {}: {m}", s.name.get_ref()))
+        })?;
+        segments[new].heel = heel;
+        segments[new].toe = toe;
     }
     // Anatomical frames, checked against the final joints.
     for (new, &old) in order.iter().enumerate() {

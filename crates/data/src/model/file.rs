@@ -84,6 +84,10 @@
 //!   table (de Leva 1996 male or female, Dempster/Winter) between two points of the segment, or
 //!   explicit (mass, centre of mass, inertia tensor in the anatomical frame); see
 //!   [`crate::model::inertia`].
+//! - **`heel`**, **`toe`** (optional, on a foot segment): the markers whose positions time the
+//!   foot's strikes and offs for gait cycles (`heel = "CT"`, `toe = "MTP2"`; a marker or
+//!   landmark of the segment, or `mid(A, B)` of them). The foot's side is that of its proximal
+//!   joint.
 //! - Unknown keys are errors (a misspelt `prior` must not be silently ignored).
 //!
 //! After loading, segments are ordered parents first (`segments[0]` is the root; siblings keep
@@ -128,6 +132,10 @@ pub(crate) struct SegmentFile {
     pub anatomical: Option<Spanned<AnatomicalFile>>,
     #[serde(default)]
     pub inertia: Option<Spanned<super::inertia::InertiaFile>>,
+    #[serde(default)]
+    pub heel: Option<Spanned<String>>,
+    #[serde(default)]
+    pub toe: Option<Spanned<String>>,
 }
 
 /// An `anatomical` table as written.
@@ -383,6 +391,12 @@ impl Model {
                     "landmarks = {}\n",
                     quoted_list(s.landmarks.iter().map(|m| m.as_str()))
                 ));
+            }
+            if let Some(h) = &s.heel {
+                out.push_str(&format!("heel = {}\n", quote(&h.to_string())));
+            }
+            if let Some(t) = &s.toe {
+                out.push_str(&format!("toe = {}\n", quote(&t.to_string())));
             }
             if let Some(a) = &s.anatomical {
                 let axis = |d: &AxisDef| {

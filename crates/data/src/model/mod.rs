@@ -9,6 +9,7 @@
 pub mod check;
 mod error;
 pub mod file;
+mod gait;
 pub mod inertia;
 pub mod labels;
 
@@ -102,6 +103,11 @@ pub struct Segment {
     pub anatomical: Option<AnatomicalFrameDef>,
     /// The segment's inertial parameters for inverse dynamics ([`inertia`]), when declared.
     pub inertia: Option<InertiaDef>,
+    /// The heel marker of a foot segment (`heel = "CT"`): its foot strikes for gait cycles
+    /// (see `linkfit_core::cycles`), a marker or landmark of the segment or a `mid(...)` of them.
+    pub heel: Option<Point>,
+    /// The toe marker of a foot segment (`toe = "MTP2"`): its foot offs.
+    pub toe: Option<Point>,
 }
 
 /// A named point of an anatomical frame definition: a marker or landmark, a midpoint of

@@ -92,6 +92,8 @@ mod tests {
                     landmarks: vec![],
                     anatomical: None,
                     inertia: None,
+                    heel: None,
+                    toe: None,
                 },
                 Segment {
                     name: "thigh".into(),
@@ -101,6 +103,8 @@ mod tests {
                     landmarks: vec![],
                     anatomical: None,
                     inertia: None,
+                    heel: None,
+                    toe: None,
                 },
                 Segment {
                     name: "shank".into(),
@@ -110,6 +114,8 @@ mod tests {
                     landmarks: vec![],
                     anatomical: None,
                     inertia: None,
+                    heel: None,
+                    toe: None,
                 },
                 Segment {
                     name: "foot".into(),
@@ -119,6 +125,8 @@ mod tests {
                     landmarks: vec![],
                     anatomical: None,
                     inertia: None,
+                    heel: None,
+                    toe: None,
                 },
             ],
             joints: vec![
@@ -163,6 +171,8 @@ mod tests {
         for s in &mut m.segments {
             s.anatomical = None;
             s.inertia = None;
+            s.heel = None;
+            s.toe = None;
         }
         for j in &mut m.joints {
             j.kind = None;
