@@ -19,7 +19,9 @@ use linkfit_data::trial::Trial;
 use linkfit_io::{c3d::Parameters, Recording};
 
 pub use linkfit_core::Fitted;
-pub use linkfit_data::{AngleSequence, DynamicsRequest, FitRequest, MomentFrame, PlateAssignment};
+pub use linkfit_data::{
+    AngleSequence, DynamicsRequest, EventChoice, FitRequest, MomentFrame, PlateAssignment,
+};
 
 /// A fitted trial ([`Fitted`], which it dereferences to) with what is particular to its file's
 /// format: the C3D parameter section, which `fit.c3d` preserves.
@@ -68,6 +70,9 @@ pub enum PipelineError {
     /// Inverse dynamics.
     #[error(transparent)]
     Dynamics(#[from] linkfit_core::dynamics::DynamicsError),
+    /// Gait cycles asked for (`--events file|plates|kinematics`) that the trial cannot give.
+    #[error("{0} (--events auto makes this a note; --events none turns gait cycles off)")]
+    Cycles(linkfit_core::cycles::CycleError),
     /// The point rate is not a positive finite number, so the frames have no times.
     #[error(
         "{source_name}: the point rate {rate_hz} Hz is not a positive number, so its frames have \
@@ -333,6 +338,7 @@ pub fn run_trial_with(
         }
         None => None,
     };
+    let cycles = gait_cycles(req, &trial, &model, &fit, kinematics.as_ref(), dynamics.as_ref(), &mut notes)?;
     Ok(Fitted {
         request: req.clone(),
         trial,
@@ -342,8 +348,48 @@ pub fn run_trial_with(
         conditioning,
         notes,
         dynamics,
+        cycles,
         read_warnings: Vec::new(),
     })
+}
+
+/// The gait cycles of a fitted trial as `req.events` asks ([`linkfit_core::cycles`]): `None`
+/// with `--events none`; with `auto`, `None` and a note when the trial gives no cycle; with
+/// `file`, `plates` or `kinematics`, an error then.
+pub fn gait_cycles(
+    req: &FitRequest,
+    trial: &Trial,
+    model: &Model,
+    fit: &linkfit_core::estimate::Fit,
+    kinematics: Option<&linkfit_core::estimate::Kinematics>,
+    dynamics: Option<&linkfit_core::dynamics::Dynamics>,
+    notes: &mut Vec<String>,
+) -> Result<Option<linkfit_core::cycles::GaitCycles>, PipelineError> {
+    use linkfit_core::cycles::{CycleOptions, GaitInput};
+    if req.events == EventChoice::None {
+        return Ok(None);
+    }
+    let input = GaitInput::from_fit(trial, model, fit, kinematics, dynamics);
+    let ignore_plates = req
+        .dynamics
+        .iter()
+        .flat_map(|d| d.plates.iter())
+        .filter(|a| a.to == "none")
+        .map(|a| a.plate.saturating_sub(1))
+        .collect();
+    let opts = CycleOptions {
+        events: req.events,
+        ignore_plates,
+        ..CycleOptions::default()
+    };
+    match linkfit_core::cycles::gait_cycles(trial, &input, &opts) {
+        Ok(c) => Ok(Some(c)),
+        Err(e) if req.events == EventChoice::Auto => {
+            notes.push(format!("no gait cycles: {e}"));
+            Ok(None)
+        }
+        Err(e) => Err(PipelineError::Cycles(e)),
+    }
 }
 
 /// Writes the output folder of `f` into `dir` (see [`linkfit_products::output`]) and records the request
@@ -356,6 +402,7 @@ pub fn write_outputs(dir: &Path, f: &Fitted) -> Result<Vec<PathBuf>, linkfit_io:
         dynamics: f.dynamics.as_ref().map(|d| (&f.model, d)),
         input: Some(&input),
         read_warnings: &f.read_warnings,
+        cycles: f.cycles.as_ref(),
     };
     linkfit_products::output::write_output(dir, &f.fit, extras)
 }

@@ -27,6 +27,9 @@ pub struct Fitted {
     pub notes: Vec<String>,
     /// Inverse dynamics, when the request asks for it.
     pub dynamics: Option<Dynamics>,
+    /// Gait cycles, when the trial's events (or detected ones) make any and the request does
+    /// not turn them off.
+    pub cycles: Option<crate::cycles::GaitCycles>,
     /// What the reader said about the trial file: a header that disagrees with the data, a
     /// frame count taken from another parameter... (`linkfit_io::Recording::warnings`); empty
     /// for a trial made in memory. `summary.json` lists them first under `warnings`.

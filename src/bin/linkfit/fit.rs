@@ -201,6 +201,9 @@ fn run_single(
             linkfit::output::dynamics::dynamics_text(&fitted.model, d, &fitted.fit)
         );
     }
+    if let Some(c) = &fitted.cycles {
+        print!("{}", linkfit::output::cycles::cycles_text(c));
+    }
     println!("\nwrote:");
     for p in written {
         println!("  {}", p.display());

@@ -17,6 +17,7 @@
 //! [`write_fit_conditioned`] also records what was done in `summary.json` (see [`conditioning`]).
 
 pub mod conditioning;
+pub mod cycles;
 pub mod dynamics;
 mod kinematics;
 mod summary;
@@ -65,8 +66,12 @@ pub mod names {
     pub const DYNAMICS: &str = "dynamics.csv";
     /// The OpenSim inverse-dynamics export ([`crate::export::sto`]).
     pub const STO: &str = "inverse_dynamics.sto";
+    /// Gait cycles, resampled curves ([`super::cycles`]).
+    pub const CYCLES_CSV: &str = "cycles.csv";
+    /// Gait cycles: events, cycles, spatio-temporal parameters ([`super::cycles`]).
+    pub const CYCLES_JSON: &str = "cycles.json";
     /// Every file above: those of the fit, the report and the exports.
-    pub const ALL: [&str; 11] = [
+    pub const ALL: [&str; 13] = [
         SUMMARY,
         POSES,
         ANGLES,
@@ -78,6 +83,8 @@ pub mod names {
         BVH,
         DYNAMICS,
         STO,
+        CYCLES_CSV,
+        CYCLES_JSON,
     ];
 }
 
@@ -100,6 +107,8 @@ pub struct Extras<'a> {
     /// What the reader said about the trial file (see [`linkfit_io::Recording::warnings`]):
     /// listed first under `warnings` in `summary.json`.
     pub read_warnings: &'a [String],
+    /// Gait cycles: `cycles.csv` and `cycles.json` are written ([`cycles`]).
+    pub cycles: Option<&'a linkfit_core::cycles::GaitCycles>,
 }
 
 /// Writes the output folder of `fit` into `dir` (created if needed) and returns the paths
@@ -215,19 +224,42 @@ pub fn write_output(dir: &Path, fit: &Fit, extras: Extras<'_>) -> Result<Vec<Pat
         }
         _ => Ok(()),
     };
+    let cycle_files = extras
+        .cycles
+        .map(|_| (dir.join(names::CYCLES_CSV), dir.join(names::CYCLES_JSON)));
+    let write_cycles = || -> Result<(), Error> {
+        let (Some((csv, js)), Some(c)) = (&cycle_files, extras.cycles) else {
+            return Ok(());
+        };
+        linkfit_io::atomic::write_atomic(csv, |w| cycles::cycles_csv(c, w))?;
+        let bytes = serde_json::to_vec_pretty(&cycles::cycles_json(c))
+            .map_err(|e| Error::new(js, ErrorKind::Unwritable(e.to_string())))?;
+        linkfit_io::atomic::write_bytes_atomic(js, &bytes)
+    };
     // The largest files first, so that the pool's threads finish together.
-    let (((r_vmarkers, r_dynamics), r_poses), ((r_angles, r_centres), r_summary)) = rayon::join(
-        || rayon::join(|| rayon::join(write_vmarkers, write_dynamics), write_poses),
-        || rayon::join(|| rayon::join(write_angles, write_centres), write_summary),
-    );
+    let (((r_vmarkers, r_dynamics), r_poses), ((r_angles, r_centres), (r_summary, r_cycles))) =
+        rayon::join(
+            || rayon::join(|| rayon::join(write_vmarkers, write_dynamics), write_poses),
+            || {
+                rayon::join(
+                    || rayon::join(write_angles, write_centres),
+                    || rayon::join(write_summary, write_cycles),
+                )
+            },
+        );
     r_summary?;
     r_poses?;
     r_angles?;
     r_centres?;
     r_vmarkers?;
     r_dynamics?;
+    r_cycles?;
     let mut written = vec![summary, poses, angles, centres];
     written.extend(vmarkers);
     written.extend(dynamics_csv);
+    if let Some((csv, js)) = cycle_files {
+        written.push(csv);
+        written.push(js);
+    }
     Ok(written)
 }
