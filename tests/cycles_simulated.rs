@@ -46,7 +46,11 @@ fn check_events(sim: &WalkSimulation, c: &GaitCycles) -> f64 {
             Some(e) if (e.time_s - t.time_s).abs() < 0.5 => {
                 let frames = (e.time_s - t.time_s).abs() * rate;
                 let frame_off = (e.frame - (t.time_s * rate).round() as i64).abs();
-                assert!(frame_off <= 1, "{t:?}: detected at frame {} ({frames} frames)", e.frame);
+                assert!(
+                    frame_off <= 1,
+                    "{t:?}: detected at frame {} ({frames} frames)",
+                    e.frame
+                );
                 worst = worst.max(frames);
             }
             _ => assert!(
@@ -79,15 +83,30 @@ fn kinematic_events_parameters_and_curves_match_the_truth() {
                 let rel = |x: f64, want: f64| ((x - want) / want).abs();
                 assert!(rel(p.stride_time_s, t.stride_time_s) < 0.01);
                 assert!(rel(p.cadence_steps_per_min, t.cadence_steps_per_min) < 0.01);
-                assert!(rel(p.stride_length_m.unwrap(), t.stride_length_m) < 0.01, "{p:?}");
+                assert!(
+                    rel(p.stride_length_m.unwrap(), t.stride_length_m) < 0.01,
+                    "{p:?}"
+                );
                 assert!(rel(p.speed_m_s.unwrap(), t.speed_m_s) < 0.01);
                 if let Some(sl) = p.step_length_m {
                     assert!(rel(sl, t.step_length_m) < 0.01, "{p:?}");
-                    assert!(rel(p.step_width_m.unwrap(), t.step_width_m) < 0.01, "{p:?} {}", t.step_width_m);
+                    assert!(
+                        rel(p.step_width_m.unwrap(), t.step_width_m) < 0.01,
+                        "{p:?} {}",
+                        t.step_width_m
+                    );
                 }
-                assert!(rel(p.stance_percent.unwrap(), t.stance_percent) < 0.01, "{p:?} {}", t.stance_percent);
+                assert!(
+                    rel(p.stance_percent.unwrap(), t.stance_percent) < 0.01,
+                    "{p:?} {}",
+                    t.stance_percent
+                );
                 if let Some(d) = p.double_support_percent {
-                    assert!(rel(d, t.double_support_percent) < 0.01, "{p:?} {}", t.double_support_percent);
+                    assert!(
+                        rel(d, t.double_support_percent) < 0.01,
+                        "{p:?} {}",
+                        t.double_support_percent
+                    );
                 }
                 // Curves against the closed form.
                 let prefix = if side == Side::Right { "r" } else { "l" };

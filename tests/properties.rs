@@ -182,9 +182,8 @@ proptest! {
             .map(|k| SegmentFrames {
                 poses: frames
                     .iter()
-                    .map(|f| Some(Pose { rotation: f[k].0, origin: f[k].1 }))
+                    .map(|f| Ok(Pose { rotation: f[k].0, origin: f[k].1 }))
                     .collect(),
-                missing: Vec::new(),
             })
             .collect();
         let mut links = tentative.clone();

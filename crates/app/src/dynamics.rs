@@ -21,12 +21,12 @@ use crate::pipeline::PipelineError;
 /// when nobody entered the mass), not masses.
 const PLACEHOLDER_KG: f64 = 1.0;
 
-/// The body mass (kg) and where it came from: `--mass`, else the C3D's `PROCESSING:Bodymass`
-/// (also `$Bodymass`, `BodyMass`), `SUBJECTS:WEIGHT` or `SUBJECT:WEIGHT` (kg), when one holds a
-/// value above 1 kg. `None`: nowhere.
+/// The body mass (kg) and where it came from: the request's (`given`), else the C3D's
+/// `PROCESSING:Bodymass` (also `$Bodymass`, `BodyMass`), `SUBJECTS:WEIGHT` or `SUBJECT:WEIGHT`
+/// (kg), when one holds a value above 1 kg. `None`: nowhere.
 pub fn body_mass(req: &DynamicsRequest, c3d: Option<&Parameters>) -> Option<(f64, String)> {
     if let Some(m) = req.mass_kg {
-        return Some((m, "--mass".into()));
+        return Some((m, "given".into()));
     }
     let ps = c3d?;
     for (g, n) in [
@@ -62,11 +62,7 @@ pub fn run_dynamics(
     kin: &Kinematics,
     c3d: Option<&Parameters>,
 ) -> Result<Dynamics, PipelineError> {
-    let source = if trial.source.is_empty() {
-        "<in-memory trial>".to_string()
-    } else {
-        trial.source.clone()
-    };
+    let source = trial.source_name();
     let filter = lowpass(req, trial.point_rate_hz);
     let threshold_n = dynamics::plates::DEFAULT_THRESHOLD_N;
     let reactions = match (&dreq.grf, &dreq.grf_setup) {
@@ -77,7 +73,7 @@ pub fn run_dynamics(
         (Some(_), None) | (None, Some(_)) => {
             return Err(DynamicsError::Loads {
                 file: dreq.grf.clone().or(dreq.grf_setup.clone()).unwrap_or_default(),
-                what: "an external-loads data file (--grf) needs its setup (--grf-setup), and the other way round".into(),
+                what: "an external-loads data file needs its setup (the OpenSim ExternalLoads .xml), and the other way round".into(),
             }
             .into())
         }

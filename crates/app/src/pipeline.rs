@@ -40,6 +40,10 @@ impl std::ops::Deref for FittedTrial {
     }
 }
 
+/// The note of a fit with inverse dynamics whose markers were not low-passed (the command line
+/// adds which flag low-passes them).
+pub const NOTE_DYNAMICS_UNFILTERED: &str = "dynamics: the markers were not low-passed: accelerations (twice-differentiated positions) amplify their noise; low-pass them (6 Hz is usual for walking)";
+
 /// Why one trial could not be fitted. Each variant's message names the file, and where it
 /// applies the segment, joint, marker or frame.
 #[derive(Debug, thiserror::Error)]
@@ -329,16 +333,21 @@ pub fn run_trial_with(
                 notes.push(format!("dynamics: {w}"));
             }
             if req.lowpass_hz.is_none() {
-                notes.push(
-                    "dynamics: the markers were not low-passed: accelerations (twice-differentiated positions) amplify their noise; give --lowpass HZ (6 Hz is usual for walking)"
-                        .into(),
-                );
+                notes.push(NOTE_DYNAMICS_UNFILTERED.into());
             }
             Some(dy)
         }
         None => None,
     };
-    let cycles = gait_cycles(req, &trial, &model, &fit, kinematics.as_ref(), dynamics.as_ref(), &mut notes)?;
+    let cycles = gait_cycles(
+        req,
+        &trial,
+        &model,
+        &fit,
+        kinematics.as_ref(),
+        dynamics.as_ref(),
+        &mut notes,
+    )?;
     Ok(Fitted {
         request: req.clone(),
         trial,

@@ -129,11 +129,15 @@ pub fn progression(
     let hz = |v: Vector3<f64>| v - up * v.dot(&up);
     let travel = hz(pelvis[last].unwrap_or_default() - pelvis[first].unwrap_or_default()).norm();
     let duration = (last - first) as f64 / rate_hz;
-    let mean_speed = if duration > 0.0 { travel / duration } else { 0.0 };
+    let mean_speed = if duration > 0.0 {
+        travel / duration
+    } else {
+        0.0
+    };
     if mean_speed >= MIN_PROGRESSION_M_S {
         let w = (WINDOW_S * rate_hz).round().max(1.0) as usize;
-        let global = hz(pelvis[last].unwrap_or_default() - pelvis[first].unwrap_or_default())
-            .normalize();
+        let global =
+            hz(pelvis[last].unwrap_or_default() - pelvis[first].unwrap_or_default()).normalize();
         // The nearest valid pelvis sample at or after `a` (forwards) / at or before `b`.
         let after = |a: usize| valid[valid.partition_point(|&v| v < a).min(valid.len() - 1)];
         let before = |b: usize| valid[valid.partition_point(|&v| v <= b).saturating_sub(1)];
@@ -205,10 +209,17 @@ mod tests {
         let pelvis: Vec<Option<Vector3<f64>>> = (0..300)
             .map(|f| {
                 let t = f as f64 / 100.0;
-                Some(dir * 1.2 * t + Vector3::new(0.0, 0.9, 0.0) + Vector3::new(0.01, 0.0, 0.01) * (6.0 * t).sin())
+                Some(
+                    dir * 1.2 * t
+                        + Vector3::new(0.0, 0.9, 0.0)
+                        + Vector3::new(0.01, 0.0, 0.01) * (6.0 * t).sin(),
+                )
             })
             .collect();
-        let heel: Vec<Option<Vector3<f64>>> = pelvis.iter().map(|p| p.map(|p| Vector3::new(p.x, 0.0, p.z))).collect();
+        let heel: Vec<Option<Vector3<f64>>> = pelvis
+            .iter()
+            .map(|p| p.map(|p| Vector3::new(p.x, 0.0, p.z)))
+            .collect();
         let p = progression(&pelvis, &[&heel], None, 100.0).unwrap();
         assert_eq!(p.up_axis, "+y");
         assert!(p.progresses);

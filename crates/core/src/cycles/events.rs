@@ -249,12 +249,12 @@ pub fn file_events(trial: &Trial) -> FileEvents {
             format!("{} ({})", e.label.trim(), e.context.trim())
         };
         let Some((side, kind)) = parse_label(&e.label, &e.context) else {
-            out.ignored
-                .push(format!("{label} at {:.3} s", e.time_s));
+            out.ignored.push(format!("{label} at {:.3} s", e.time_s));
             continue;
         };
         if !e.time_s.is_finite() {
-            out.ignored.push(format!("{label} at a time that is not a number"));
+            out.ignored
+                .push(format!("{label} at a time that is not a number"));
             continue;
         }
         let ev = GaitEvent::at(side, kind, e.time_s - t0, rate, EventSource::File, label);
@@ -356,7 +356,8 @@ pub fn validate(events: &[GaitEvent], rate_hz: f64, first_frame: u32) -> Checked
         }
         out.sides[side_index(side)] = kept.into_iter().zip(used).collect();
     }
-    out.rejected.sort_by(|a, b| a.event.time_s.total_cmp(&b.event.time_s));
+    out.rejected
+        .sort_by(|a, b| a.event.time_s.total_cmp(&b.event.time_s));
     out
 }
 
@@ -412,7 +413,15 @@ mod tests {
         let used: Vec<bool> = c.sides[0].iter().map(|(_, u)| *u).collect();
         assert_eq!(used, [true, true, false, false, true, true]);
         assert_eq!(c.rejected.len(), 3);
-        assert!(c.rejected[0].reason.contains("without a foot off"), "{:?}", c.rejected);
-        assert!(c.rejected[2].reason.contains("duplicate"), "{:?}", c.rejected);
+        assert!(
+            c.rejected[0].reason.contains("without a foot off"),
+            "{:?}",
+            c.rejected
+        );
+        assert!(
+            c.rejected[2].reason.contains("duplicate"),
+            "{:?}",
+            c.rejected
+        );
     }
 }

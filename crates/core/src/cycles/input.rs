@@ -14,7 +14,7 @@ use linkfit_data::trial::Trial;
 
 /// The poses of a segment, frame by frame.
 fn poses(f: &SegmentFrames) -> impl Iterator<Item = Option<Pose>> + '_ {
-    f.poses.iter().copied()
+    f.iter().map(|p| p.copied())
 }
 
 /// The side of segment `seg`: that of its proximal joint (`None` for the root).
@@ -149,7 +149,9 @@ impl GaitInput {
                         series.push(angle(
                             format!("{}_{comp}", seg.name),
                             variable_side(model, s),
-                            e.iter().map(|e| e.map(|e| [e.phi, e.theta, e.psi][c])).collect(),
+                            e.iter()
+                                .map(|e| e.map(|e| [e.phi, e.theta, e.psi][c]))
+                                .collect(),
                         ));
                     }
                 }
@@ -175,7 +177,9 @@ impl GaitInput {
                         series.push(angle(
                             name,
                             side,
-                            (0..n).map(|t| ja.clinical(t, k.sequence).map(|v| v[c])).collect(),
+                            (0..n)
+                                .map(|t| ja.clinical(t, k.sequence).map(|v| v[c]))
+                                .collect(),
                         ));
                     }
                 }
@@ -189,7 +193,9 @@ impl GaitInput {
                         series.push(angle(
                             format!("{}_{comp}", seg.name),
                             variable_side(model, s),
-                            e.iter().map(|e| e.map(|e| [e.phi, e.theta, e.psi][c])).collect(),
+                            e.iter()
+                                .map(|e| e.map(|e| [e.phi, e.theta, e.psi][c]))
+                                .collect(),
                         ));
                     }
                 }
@@ -209,7 +215,9 @@ impl GaitInput {
                         series.push(angle(
                             format!("{}_{comp}", jf.name),
                             Some(mj.side),
-                            e.iter().map(|e| e.map(|e| [e.phi, e.theta, e.psi][c])).collect(),
+                            e.iter()
+                                .map(|e| e.map(|e| [e.phi, e.theta, e.psi][c]))
+                                .collect(),
                         ));
                     }
                 }

@@ -303,7 +303,9 @@ fn heel_and_toe<'a>(
         .collect();
     scored.sort_by(|a, b| a.0.total_cmp(&b.0));
     let (Some(first), Some(last)) = (scored.first(), scored.last()) else {
-        return Err(format!("the {side} foot's markers ({seg}) are never seen with the pelvis"));
+        return Err(format!(
+            "the {side} foot's markers ({seg}) are never seen with the pelvis"
+        ));
     };
     if scored.len() < 2 {
         return Err(format!(
@@ -423,7 +425,9 @@ pub fn gait_cycles(
         what,
     };
     if opts.events == EventChoice::None {
-        return Err(no_events("gait cycles are turned off (--events none)".into()));
+        return Err(no_events(
+            "gait cycles are turned off (--events none)".into(),
+        ));
     }
     let file = events::file_events(trial);
     let heels: Vec<&[Option<Vector3<f64>>]> = input
@@ -461,7 +465,11 @@ pub fn gait_cycles(
                 "the file's gait events are outside the trial: {}",
                 f.outside
                     .iter()
-                    .map(|r| format!("{} {}", side_name(r.event.side), r.event.kind.words()) + " " + &r.reason)
+                    .map(
+                        |r| format!("{} {}", side_name(r.event.side), r.event.kind.words())
+                            + " "
+                            + &r.reason
+                    )
                     .collect::<Vec<_>>()
                     .join("; ")
             ));
@@ -507,8 +515,10 @@ pub fn gait_cycles(
             contacts = c;
             ev
         }
-        EventChoice::Kinematics => kinematic_events(input, prog.as_ref(), rate, &opts.zeni, &mut notes)
-            .map_err(|e| no_events(format!("from the kinematics: {e}")))?,
+        EventChoice::Kinematics => {
+            kinematic_events(input, prog.as_ref(), rate, &opts.zeni, &mut notes)
+                .map_err(|e| no_events(format!("from the kinematics: {e}")))?
+        }
         EventChoice::Auto => {
             if !file.events.is_empty() {
                 file.events.clone()
@@ -530,15 +540,15 @@ pub fn gait_cycles(
                     }
                     (true, Ok(k)) => {
                         if !trial.force_platforms.is_empty() {
-                            notes.push(format!("no plate events ({plate_why}): kinematic events only"));
+                            notes.push(format!(
+                                "no plate events ({plate_why}): kinematic events only"
+                            ));
                         }
                         k
                     }
                     (false, Err(k)) => {
                         notes.extend(pn);
-                        notes.push(format!(
-                            "plate events only (from the kinematics: {k})"
-                        ));
+                        notes.push(format!("plate events only (from the kinematics: {k})"));
                         pev
                     }
                     (false, Ok(k)) => {
@@ -697,7 +707,10 @@ pub fn gait_cycles(
         });
     }
     if sides.iter().all(|s| s.is_empty()) {
-        let list: Vec<String> = used_events.iter().map(|e| e.describe(first_frame)).collect();
+        let list: Vec<String> = used_events
+            .iter()
+            .map(|e| e.describe(first_frame))
+            .collect();
         let what = if used_events.is_empty() {
             "no event is left to use".to_string()
         } else if used_events.len() == 1 {
@@ -755,7 +768,10 @@ fn side_stats(side: Side, mut cycles: Vec<Cycle>, variables: &[Variable]) -> Sid
         if var.unit != Unit::Radian {
             continue;
         }
-        let Some(reference) = cycles.iter().find_map(|c| c.curves[v].as_ref().map(|x| x[0])) else {
+        let Some(reference) = cycles
+            .iter()
+            .find_map(|c| c.curves[v].as_ref().map(|x| x[0]))
+        else {
             continue;
         };
         for c in &mut cycles {

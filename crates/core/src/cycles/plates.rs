@@ -207,10 +207,7 @@ pub fn plate_events(
             }
             if let Some(side) = c.side {
                 let label = |what: &str| {
-                    format!(
-                        "plate {}: vertical force {what} {threshold_n} N",
-                        plate + 1
-                    )
+                    format!("plate {}: vertical force {what} {threshold_n} N", plate + 1)
                 };
                 if let Some(t) = strike_s {
                     events.push(GaitEvent::at(

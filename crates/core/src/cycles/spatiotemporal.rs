@@ -127,7 +127,10 @@ pub fn parameters(
 ) -> SpatioTemporal {
     let stride = c.end - c.start;
     let pct = |d: f64| 100.0 * d / stride;
-    let stance = c.foot_off.filter(|&o| o > c.start && o < c.end).map(|o| pct(o - c.start));
+    let stance = c
+        .foot_off
+        .filter(|&o| o > c.start && o < c.end)
+        .map(|o| pct(o - c.start));
     let inside = |t: Option<f64>| t.filter(|&t| t > c.start && t < c.end);
     let (co, cs) = (inside(c.other_off), inside(c.other_strike));
     let double = match (co, cs, c.foot_off) {

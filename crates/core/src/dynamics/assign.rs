@@ -273,7 +273,7 @@ pub fn assign_contacts(
                 contact.segment = to;
                 if to.is_none() {
                     contact.decision = Decision::Excluded {
-                        reason: "ignored (--plate N=none)".into(),
+                        reason: "ignored (assigned to none)".into(),
                         feet: Vec::new(),
                     };
                 }

@@ -87,7 +87,7 @@ impl Default for PlateOptions {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PlateError {
     /// A type other than 1–4.
-    #[error("{source_name}: force platform {plate}: type {kind} is not one of the C3D specification's types 1-4 (export the platform as type 2 or 4, or ignore it with --plate {plate}=none)")]
+    #[error("{source_name}: force platform {plate}: type {kind} is not one of the C3D specification's types 1-4: export the platform as type 2 or 4, or leave it out of the dynamics")]
     UnknownType {
         /// The trial.
         source_name: String,
@@ -97,7 +97,7 @@ pub enum PlateError {
         kind: i32,
     },
     /// A channel the type needs is not wired to an analog channel.
-    #[error("{source_name}: force platform {plate}: its {which} channel (entry {entry} of FORCE_PLATFORM:CHANNEL) {why} (the file has {n_analog} analog channels); fix the C3D's FORCE_PLATFORM:CHANNEL, or ignore the plate with --plate {plate}=none")]
+    #[error("{source_name}: force platform {plate}: its {which} channel (entry {entry} of FORCE_PLATFORM:CHANNEL) {why} (the file has {n_analog} analog channels); fix the C3D's FORCE_PLATFORM:CHANNEL, or leave the plate out of the dynamics")]
     MissingChannel {
         /// The trial.
         source_name: String,
@@ -303,14 +303,6 @@ impl PlateLoads {
     }
 }
 
-fn source_name(trial: &Trial) -> String {
-    if trial.source.is_empty() {
-        "<in-memory trial>".into()
-    } else {
-        trial.source.clone()
-    }
-}
-
 /// Channel roles per type, in CHANNEL order.
 fn roles(kind: i32) -> &'static [&'static str] {
     match kind {
@@ -369,7 +361,7 @@ struct Wired<'a> {
 }
 
 fn wire<'a>(trial: &'a Trial, plate: usize, p: &ForcePlatform) -> Result<Wired<'a>, PlateError> {
-    let source = source_name(trial);
+    let source = trial.source_name();
     let n_analog = trial.analog.as_ref().map_or(0, |a| a.channels.len());
     let roles = roles(p.kind);
     let mut values = Vec::with_capacity(roles.len());
@@ -513,7 +505,7 @@ fn decoder(trial: &Trial, plate: usize, p: &ForcePlatform) -> Result<Decoder, Pl
             let values = p.cal_matrix.as_deref().unwrap_or(&[]);
             if values.len() != 36 {
                 return Err(PlateError::CalMatrix {
-                    source_name: source_name(trial),
+                    source_name: trial.source_name(),
                     plate: plate + 1,
                     values: values.len(),
                 });
@@ -528,7 +520,7 @@ fn decoder(trial: &Trial, plate: usize, p: &ForcePlatform) -> Result<Decoder, Pl
         }
         kind => {
             return Err(PlateError::UnknownType {
-                source_name: source_name(trial),
+                source_name: trial.source_name(),
                 plate: plate + 1,
                 kind,
             })
@@ -539,7 +531,7 @@ fn decoder(trial: &Trial, plate: usize, p: &ForcePlatform) -> Result<Decoder, Pl
 /// Analog samples per frame, checked against the trial.
 fn samples_per_frame(trial: &Trial, plate: usize) -> Result<usize, PlateError> {
     let err = |what: String| PlateError::Analog {
-        source_name: source_name(trial),
+        source_name: trial.source_name(),
         plate: plate + 1,
         what,
     };
@@ -579,7 +571,7 @@ pub fn plate_samples(
         .force_platforms
         .get(plate)
         .ok_or_else(|| PlateError::Analog {
-            source_name: source_name(trial),
+            source_name: trial.source_name(),
             plate: plate + 1,
             what: format!(
                 "the trial has {} force platforms",
@@ -588,7 +580,7 @@ pub fn plate_samples(
         })?;
     let dec = decoder(trial, plate, p)?;
     let geometry = PlateGeometry::from_corners(&p.corners).map_err(|what| PlateError::Corners {
-        source_name: source_name(trial),
+        source_name: trial.source_name(),
         plate: plate + 1,
         what,
     })?;

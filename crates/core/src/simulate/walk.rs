@@ -274,7 +274,11 @@ fn bones(o: &WalkOptions, t: f64, z0: f64) -> [(Vector3<f64>, Matrix3<f64>); 7] 
         .enumerate()
     {
         let ang = leg_angles(side_phi).map(|a| [m * a[0], m * a[1], a[2]]);
-        let hip = if m > 0.0 { right_hip() } else { mirror(right_hip()) };
+        let hip = if m > 0.0 {
+            right_hip()
+        } else {
+            mirror(right_hip())
+        };
         let a_t = a_p * xyz(ang[0]);
         let o_t = o_p + a_p * hip;
         let a_s = a_t * xyz(ang[1]);
@@ -308,7 +312,12 @@ fn markers_at(o: &WalkOptions, t: f64, z0: f64) -> Vec<(String, Vector3<f64>)> {
 /// Zeni's signals of a side at `t`: `(heel − pelvis) · heading`, `(toe − pelvis) · heading`.
 fn signals(o: &WalkOptions, t: f64, z0: f64, side: Side) -> (f64, f64) {
     let m = markers_at(o, t, z0);
-    let get = |n: &str| m.iter().find(|(k, _)| k == n).map(|(_, p)| *p).unwrap_or_default();
+    let get = |n: &str| {
+        m.iter()
+            .find(|(k, _)| k == n)
+            .map(|(_, p)| *p)
+            .unwrap_or_default()
+    };
     let pelvis = (get("r-ASIS") + get("l-ASIS") + get("r-PSIS") + get("l-PSIS")) / 4.0;
     let fwd = about_z(o.yaw_deg.to_radians()) * Vector3::x();
     let p = match side {
@@ -351,13 +360,22 @@ fn check(o: &WalkOptions) -> Result<(), SimError> {
         return bad("frames must be at least 1".into());
     }
     if !(o.rate_hz.is_finite() && o.rate_hz > 0.0) {
-        return bad(format!("rate must be a positive number of Hz, not {}", o.rate_hz));
+        return bad(format!(
+            "rate must be a positive number of Hz, not {}",
+            o.rate_hz
+        ));
     }
     if !(o.cycle_s.is_finite() && o.cycle_s > 0.2) {
-        return bad(format!("a stride lasts more than 0.2 s, not {} s", o.cycle_s));
+        return bad(format!(
+            "a stride lasts more than 0.2 s, not {} s",
+            o.cycle_s
+        ));
     }
     if !(o.speed_m_s.is_finite() && o.speed_m_s > 0.0) {
-        return bad(format!("speed must be a positive number of m/s, not {}", o.speed_m_s));
+        return bad(format!(
+            "speed must be a positive number of m/s, not {}",
+            o.speed_m_s
+        ));
     }
     if !(o.noise_sd_m.is_finite() && o.noise_sd_m >= 0.0) {
         return bad(format!("noise SD must be ≥ 0 m, not {}", o.noise_sd_m));
@@ -443,9 +461,10 @@ pub fn simulate_walk(o: &WalkOptions) -> Result<WalkSimulation, SimError> {
             let lo = next(Side::Left, false, rs);
             let ls = next(Side::Left, true, rs);
             let stance = ro.map(|ro| 100.0 * (ro - rs) / o.cycle_s);
-            let double = lo.zip(ro).zip(ls).map(|((lo, ro), ls)| {
-                100.0 * ((lo - rs) + (ro - (ls)).max(0.0)) / o.cycle_s
-            });
+            let double = lo
+                .zip(ro)
+                .zip(ls)
+                .map(|((lo, ro), ls)| 100.0 * ((lo - rs) + (ro - (ls)).max(0.0)) / o.cycle_s);
             let width = ls.map(|ls| {
                 let heel = |t: f64, name: &str| {
                     markers_at(o, t, z0)
@@ -533,8 +552,16 @@ mod tests {
     fn events_alternate_and_stance_is_about_sixty_percent() {
         let s = simulate_walk(&WalkOptions::default()).unwrap();
         let t = &s.truth;
-        assert!((55.0..68.0).contains(&t.stance_percent), "{}", t.stance_percent);
-        assert!((8.0..30.0).contains(&t.double_support_percent), "{}", t.double_support_percent);
+        assert!(
+            (55.0..68.0).contains(&t.stance_percent),
+            "{}",
+            t.stance_percent
+        );
+        assert!(
+            (8.0..30.0).contains(&t.double_support_percent),
+            "{}",
+            t.double_support_percent
+        );
         assert!((0.1..0.3).contains(&t.step_width_m), "{}", t.step_width_m);
         for side in [Side::Right, Side::Left] {
             let e: Vec<&TrueEvent> = t.events.iter().filter(|e| e.side == side).collect();

@@ -48,6 +48,9 @@ use super::frame::{FrameDef, LocalFrame, LocalFrameKind};
 use crate::estimate::euler::{EulerAngles, Sequence};
 use linkfit_data::trial::Trial;
 
+/// An axis of the segment's local frame: the direction of a slip (the model's axis type).
+pub use linkfit_data::model::Axis;
+
 /// Central-difference step (m) of the linearised sensitivity: 1 µm (see the module
 /// documentation).
 pub const FD_STEP_M: f64 = 1e-6;
@@ -97,37 +100,6 @@ pub fn default_frequency_hz(n_frames: usize, rate_hz: f64) -> f64 {
         f.min(rate_hz / 20.0)
     } else {
         f
-    }
-}
-
-/// An axis of the segment's local frame.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Axis {
-    /// x (anterior in the anatomical frame).
-    X,
-    /// y (proximal, along the segment, in the anatomical frame).
-    Y,
-    /// z (to the right in the anatomical frame).
-    Z,
-}
-
-impl Axis {
-    /// x, y, z.
-    pub const ALL: [Axis; 3] = [Axis::X, Axis::Y, Axis::Z];
-
-    /// 0, 1, 2: the column of the posture matrix.
-    pub fn index(self) -> usize {
-        match self {
-            Axis::X => 0,
-            Axis::Y => 1,
-            Axis::Z => 2,
-        }
-    }
-
-    /// `x`, `y` or `z`.
-    pub fn as_str(self) -> &'static str {
-        ["x", "y", "z"][self.index()]
     }
 }
 
@@ -249,14 +221,6 @@ impl SkinAnalysis {
     }
 }
 
-fn source_name(trial: &Trial) -> String {
-    if trial.source.is_empty() {
-        "<in-memory trial>".into()
-    } else {
-        trial.source.clone()
-    }
-}
-
 /// The difference `b - a` of two angles (rad), wrapped to (-π, π].
 #[inline]
 pub fn wrapped_difference(b: f64, a: f64) -> f64 {
@@ -298,13 +262,13 @@ pub fn analyse(
     let rate = trial.point_rate_hz;
     if trial.n_frames() == 0 || trial.markers.n_markers() == 0 {
         return Err(SkinError::BadTrial {
-            source_name: source_name(trial),
+            source_name: trial.source_name(),
             msg: "the trial has no frames".into(),
         });
     }
     if !(rate.is_finite() && rate > 0.0) {
         return Err(SkinError::BadTrial {
-            source_name: source_name(trial),
+            source_name: trial.source_name(),
             msg: format!("the point rate {rate} Hz is not a positive rate"),
         });
     }
@@ -329,12 +293,12 @@ pub fn analyse(
     let (bases, near_singular_frames) = bases(trial, def, local);
     let present = bases.iter().filter(|b| b.is_some()).count();
     if present == 0 {
-        let reason = def.poses(trial).missing.first().map_or_else(
+        let reason = def.poses(trial).missing().next().map_or_else(
             || "no frames".into(),
             |(_, r)| r.describe(trial.markers.labels()),
         );
         return Err(SkinError::NoFrame {
-            source_name: source_name(trial),
+            source_name: trial.source_name(),
             segment: segment.to_string(),
             reason,
         });
@@ -412,7 +376,6 @@ fn bases(trial: &Trial, def: &FrameDef, local: &LocalFrame) -> (Vec<Option<Base>
     let mut near = 0;
     let bases = def
         .poses(trial)
-        .poses
         .iter()
         .map(|p| {
             p.map(|p| {

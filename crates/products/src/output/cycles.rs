@@ -82,7 +82,14 @@ pub fn cycles_csv(c: &GaitCycles, w: &mut impl Write) -> std::io::Result<()> {
         for (label, stat) in [("mean", &s.mean), ("sd", &s.sd)] {
             for (v, var) in c.variables.iter().enumerate() {
                 if let Some(curve) = &stat[v] {
-                    rows(&mut buf, side, label, &var.name, curve, file_scale(var.unit));
+                    rows(
+                        &mut buf,
+                        side,
+                        label,
+                        &var.name,
+                        curve,
+                        file_scale(var.unit),
+                    );
                 }
             }
         }
