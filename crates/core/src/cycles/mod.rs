@@ -416,6 +416,31 @@ pub fn gait_cycles(
     input: &GaitInput,
     opts: &CycleOptions,
 ) -> Result<GaitCycles, CycleError> {
+    match cycles_from(trial, input, opts, true) {
+        // Auto: the file's events make no cycle; detect them instead, and say why.
+        Err(CycleError::NoCycles { what, .. })
+            if opts.events == EventChoice::Auto
+                && !events::file_events(trial).events.is_empty() =>
+        {
+            let mut c = cycles_from(trial, input, opts, false)?;
+            c.notes.insert(
+                0,
+                format!("the file's gait events make no gait cycle ({what}): the events were detected instead"),
+            );
+            Ok(c)
+        }
+        r => r,
+    }
+}
+
+/// [`gait_cycles`]; `use_file`: with [`EventChoice::Auto`], take the file's events when it
+/// holds any (else detect them even then).
+fn cycles_from(
+    trial: &Trial,
+    input: &GaitInput,
+    opts: &CycleOptions,
+    use_file: bool,
+) -> Result<GaitCycles, CycleError> {
     let source = source_name(trial);
     let rate = trial.point_rate_hz;
     let first_frame = trial.first_frame;
@@ -520,7 +545,7 @@ pub fn gait_cycles(
                 .map_err(|e| no_events(format!("from the kinematics: {e}")))?
         }
         EventChoice::Auto => {
-            if !file.events.is_empty() {
+            if use_file && !file.events.is_empty() {
                 file.events.clone()
             } else {
                 let (pev, c, pn) = if trial.force_platforms.is_empty() {
