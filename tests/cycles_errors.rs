@@ -101,7 +101,10 @@ fn events_outside_the_trial_are_named_and_not_used() {
         msg.contains("left foot strike") || msg.contains("right foot strike"),
         "{msg}"
     );
-    assert!(msg.contains("--events plates, kinematics or auto"), "{msg}");
+    assert!(
+        msg.contains("detect them from the plates or the kinematics"),
+        "{msg}"
+    );
     // Auto: the kinematics take over, and the file's events are reported as not used.
     let c = cycles(&trial, lower_body(), EventChoice::Auto).unwrap();
     assert!(c.events.iter().all(|e| e.source.name() == "kinematics"));
@@ -200,11 +203,7 @@ fn nothing_to_detect_from_says_what_was_missing() {
     let mut req = req;
     req.events = EventChoice::Kinematics;
     let err = linkfit::pipeline::run_trial(&req, model, None, trial, None).unwrap_err();
-    assert!(
-        err.to_string()
-            .contains("--events none turns gait cycles off"),
-        "{err}"
-    );
+    assert!(err.to_string().contains("has no right foot"), "{err}");
 }
 
 fn out_dir(tag: &str) -> PathBuf {
@@ -290,5 +289,20 @@ fn command_line_messages() {
     assert!(ok, "{err}");
     assert!(!stdout.contains("gait cycles:"));
     assert!(!out2.join("cycles.json").exists() && !out2.join("cycles.csv").exists());
+    // A threshold that is no force.
+    let (ok, _, err) = run(&[
+        "fit",
+        one.to_str().unwrap(),
+        "--model",
+        "paper-lower-body",
+        "--event-threshold=-5",
+        "--out",
+        dir.join("neg").to_str().unwrap(),
+    ]);
+    assert!(!ok);
+    assert!(
+        err.contains("-5 N is not a positive force") && err.contains("(--event-threshold N)"),
+        "{err}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

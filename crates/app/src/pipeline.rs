@@ -75,7 +75,7 @@ pub enum PipelineError {
     #[error(transparent)]
     Dynamics(#[from] linkfit_core::dynamics::DynamicsError),
     /// Gait cycles asked for (`--events file|plates|kinematics`) that the trial cannot give.
-    #[error("{0} (--events auto makes this a note; --events none turns gait cycles off)")]
+    #[error("{0}")]
     Cycles(linkfit_core::cycles::CycleError),
     /// The point rate is not a positive finite number, so the frames have no times.
     #[error(
@@ -386,13 +386,19 @@ pub fn gait_cycles(
         .filter(|a| a.to == "none")
         .map(|a| a.plate.saturating_sub(1))
         .collect();
-    let opts = CycleOptions {
+    let mut opts = CycleOptions {
         events: req.events,
         ignore_plates,
         ..CycleOptions::default()
     };
+    if let Some(n) = req.event_threshold_n {
+        opts.threshold_n = n;
+    }
     match linkfit_core::cycles::gait_cycles(trial, &input, &opts) {
         Ok(c) => Ok(Some(c)),
+        Err(e @ linkfit_core::cycles::CycleError::BadOption { .. }) => {
+            Err(PipelineError::Cycles(e))
+        }
         Err(e) if req.events == EventChoice::Auto => {
             notes.push(format!("no gait cycles: {e}"));
             Ok(None)

@@ -55,6 +55,10 @@ pub struct FitRequest {
     /// Where the gait events of the cycles come from (`--events`).
     #[serde(default)]
     pub events: EventChoice,
+    /// Vertical force (N) at which a force platform is loaded, for gait events from the plates
+    /// (`--event-threshold`); `None`: 20 N.
+    #[serde(default)]
+    pub event_threshold_n: Option<f64>,
 }
 
 /// Where the gait events of the gait cycles come from (`--events`).
@@ -170,6 +174,7 @@ impl FitRequest {
             lowpass_hz: None,
             dynamics: None,
             events: EventChoice::Auto,
+            event_threshold_n: None,
         }
     }
 

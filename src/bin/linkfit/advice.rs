@@ -5,6 +5,7 @@
 use std::error::Error;
 
 use linkfit::batch::{BatchError, TrialError};
+use linkfit::cycles::CycleError;
 use linkfit::dynamics::{DynamicsError, PlateError};
 use linkfit::estimate::{AnatomyError, CalibrationError, FitError, Warning};
 use linkfit::pipeline::{PipelineError, NOTE_DYNAMICS_UNFILTERED};
@@ -81,6 +82,11 @@ fn pipeline(e: &PipelineError) -> Option<String> {
         PipelineError::Anatomy(e) => anatomy(e),
         PipelineError::Calibration(e) => calibration(e),
         PipelineError::Dynamics(e) => dynamics(e),
+        PipelineError::Cycles(CycleError::BadOption { .. }) => Some("--event-threshold N".into()),
+        PipelineError::Cycles(_) => Some(
+            "--events auto detects what it can and makes this a note; --events none turns gait cycles off"
+                .into(),
+        ),
         _ => None,
     }
 }

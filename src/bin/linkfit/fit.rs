@@ -109,6 +109,10 @@ pub struct Args {
     /// `file`, `plates` or `kinematics`, a trial whose events make no cycle is an error.
     #[arg(long, value_enum, default_value = "auto")]
     pub events: Events,
+    /// Vertical force (N) through which a force platform's contact starts and ends, for gait
+    /// events from the plates (default 20 N).
+    #[arg(long, value_name = "N")]
+    pub event_threshold: Option<f64>,
     /// Also write `OUT/report.html`, the self-contained HTML report.
     #[arg(long)]
     pub report: bool,
@@ -255,6 +259,7 @@ fn request(args: &Args, trial: &Path) -> FitRequest {
             Events::Kinematics => EventChoice::Kinematics,
             Events::None => EventChoice::None,
         },
+        event_threshold_n: args.event_threshold,
     }
 }
 

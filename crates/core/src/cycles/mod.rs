@@ -246,6 +246,14 @@ pub enum CycleError {
         /// What was missing, source by source.
         what: String,
     },
+    /// An option that cannot be used (a plate threshold that is not a positive force).
+    #[error("{source_name}: {what}")]
+    BadOption {
+        /// The trial.
+        source_name: String,
+        /// The option and its value.
+        what: String,
+    },
     /// Events, but no complete cycle.
     #[error("{source_name}: the gait events make no gait cycle: {what}")]
     NoCycles {
@@ -442,6 +450,15 @@ fn cycles_from(
     use_file: bool,
 ) -> Result<GaitCycles, CycleError> {
     let source = source_name(trial);
+    if !(opts.threshold_n.is_finite() && opts.threshold_n > 0.0) {
+        return Err(CycleError::BadOption {
+            source_name: source,
+            what: format!(
+                "the plates' event threshold {} N is not a positive force (20 N is usual)",
+                opts.threshold_n
+            ),
+        });
+    }
     let rate = trial.point_rate_hz;
     let first_frame = trial.first_frame;
     let mut notes: Vec<String> = Vec::new();
@@ -450,9 +467,7 @@ fn cycles_from(
         what,
     };
     if opts.events == EventChoice::None {
-        return Err(no_events(
-            "gait cycles are turned off (--events none)".into(),
-        ));
+        return Err(no_events("gait cycles are turned off".into()));
     }
     let file = events::file_events(trial);
     let heels: Vec<&[Option<Vector3<f64>>]> = input
@@ -525,7 +540,7 @@ fn cycles_from(
         EventChoice::File => {
             if file.events.is_empty() {
                 return Err(no_events(format!(
-                    "{} (use --events plates, kinematics or auto)",
+                    "{} (detect them from the plates or the kinematics instead)",
                     describe_file(&file)
                 )));
             }
