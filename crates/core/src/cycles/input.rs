@@ -125,8 +125,8 @@ impl GaitInput {
         // names is not reported missing when the model has no segment of that side at all.
         let has_side = |side: Side| model.joints.iter().any(|j| j.side == side);
         missing_feet.retain(|m| {
-            !(m.contains(" left foot ") && !has_side(Side::Left)
-                || m.contains(" right foot ") && !has_side(Side::Right))
+            (has_side(Side::Right) || !m.contains(" right foot "))
+                && (has_side(Side::Left) || !m.contains(" left foot "))
         });
 
         let mut series = Vec::new();

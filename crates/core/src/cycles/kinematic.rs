@@ -52,8 +52,8 @@ pub fn maxima(s: &[Option<f64>], rate_hz: f64, opts: &ZeniOptions) -> Vec<(usize
             continue;
         };
         let mut is_max = true;
-        for j in k - w..=k + w {
-            match s[j] {
+        for (j, sj) in s.iter().enumerate().take(k + w + 1).skip(k - w) {
+            match *sj {
                 Some(x) if (j < k && x >= v) || (j > k && x > v) => {
                     is_max = false;
                     break;

@@ -16,7 +16,8 @@
 //! 3. [`direction`] and [`kinematic`]: up and the walking direction from the pelvis, at any lab
 //!    heading, and events from the heel and toe relative to the pelvis (Zeni et al. 2008);
 //! 4. [`resample`]: every variable over every cycle at 101 points, mean and SD;
-//! 5. [`spatiotemporal`]: the parameters of each cycle.
+//! 5. [`spatiotemporal`]: the parameters of each cycle;
+//! 6. [`pool`]: the cycles of several trials of one subject together.
 //!
 //! [`gait_cycles`] chains them for one trial as [`CycleOptions::events`] says; [`GaitInput`]
 //! holds what it needs beyond the trial (the pelvis, the feet, the variables), and
@@ -34,6 +35,7 @@ pub mod events;
 mod input;
 pub mod kinematic;
 pub mod plates;
+pub mod pool;
 pub mod resample;
 pub mod spatiotemporal;
 
@@ -44,6 +46,7 @@ pub use events::{EventKind, EventSource, GaitEvent, RejectedEvent};
 pub use input::variable_side;
 pub use kinematic::ZeniOptions;
 pub use plates::PlateContact;
+pub use pool::{pool, Pooled, PooledCycle, PooledSide};
 pub use resample::POINTS;
 pub use spatiotemporal::SpatioTemporal;
 

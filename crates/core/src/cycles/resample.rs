@@ -34,7 +34,7 @@ pub fn time_normalise(
     angle: bool,
 ) -> Option<Vec<f64>> {
     let n = values.len();
-    if !(t1 > t0) || t0 < -1e-9 || n == 0 {
+    if t1.partial_cmp(&t0) != Some(std::cmp::Ordering::Greater) || t0 < -1e-9 || n == 0 {
         return None;
     }
     let f0 = (t0 * rate_hz + 1e-9).floor().max(0.0) as usize;

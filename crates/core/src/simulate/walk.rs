@@ -537,11 +537,6 @@ mod tests {
             } else {
                 unreachable!()
             };
-            let other = if name.contains("ASIS") || name.contains("PSIS") {
-                other
-            } else {
-                other
-            };
             let q = b.iter().find(|(k, _)| *k == other).unwrap().1;
             let want = Vector3::new(p.x + o.speed_m_s * h, -p.y, p.z);
             assert!((q - want).norm() < 1e-12, "{name}: {q} {want}");

@@ -6,11 +6,14 @@ use toml::Spanned;
 use super::file::{parse_point, SegmentFile};
 use super::{Point, Segment};
 
+/// A message and the span of the file it is about.
+type SpannedError = (std::ops::Range<usize>, String);
+
 /// The segment's `heel` and `toe`, parsed and checked against its markers and landmarks.
 pub(crate) fn heel_and_toe(
     file: &SegmentFile,
     seg: &Segment,
-) -> Result<(Option<Point>, Option<Point>), (std::ops::Range<usize>, String)> {
+) -> Result<(Option<Point>, Option<Point>), SpannedError> {
     let one = |what: &str, v: &Option<Spanned<String>>| -> Result<Option<Point>, _> {
         let Some(v) = v else { return Ok(None) };
         let p = parse_point(v.get_ref()).map_err(|m| (v.span(), format!("{what}: {m}")))?;

@@ -61,6 +61,9 @@ pub struct ReportData {
     /// With inverse dynamics: ground reactions, joint moments and powers over time.
     #[serde(default)]
     pub dynamics: Vec<super::dynamics::SeriesPlot>,
+    /// With gait cycles: the gait section, and the events on the time plots and the slider.
+    #[serde(default)]
+    pub gait: Option<super::gait::GaitReport>,
 }
 
 /// One segment (link) of the model.

@@ -53,6 +53,9 @@ impl ReportData {
         if let Some(dy) = &f.dynamics {
             super::dynamics::add_dynamics(&mut d, dy);
         }
+        if let Some(c) = &f.cycles {
+            d.gait = Some(super::gait::GaitReport::from_cycles(c));
+        }
         d
     }
 

@@ -5,7 +5,9 @@
 //! hand-written canvas viewer, `viewer.js`); SVG plots drawn here in Rust ([`svg`]) of marker
 //! and v-marker trajectories, v-marker error time courses, joint angles and the skin-motion
 //! sensitivity grid, and with inverse dynamics the plates and ground-reaction vectors in the
-//! replay and plots of ground reactions, joint moments and powers ([`dynamics`]); and tables of the model, joints with their diagnostics and warnings,
+//! replay and plots of ground reactions, joint moments and powers ([`dynamics`]); with gait
+//! cycles, the left and right cycles with mean ± SD and the spatio-temporal table ([`gait`]);
+//! and tables of the model, joints with their diagnostics and warnings,
 //! segment lengths, v-marker error statistics beside the paper's figures, and the frames that
 //! could not be estimated.
 //!
@@ -29,6 +31,7 @@
 mod data;
 pub mod dynamics;
 mod from_fit;
+pub mod gait;
 mod page;
 pub mod svg;
 

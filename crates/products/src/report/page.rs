@@ -10,7 +10,7 @@ use super::data::{stride_for, ReportData, UnestimatedFrame};
 use super::svg::{esc, Line, Plot};
 use super::{PLOT_MAX_POINTS, REPLAY_MAX_FRAMES};
 
-const CSS: &str = include_str!("report.css");
+pub(crate) const CSS: &str = include_str!("report.css");
 const VIEWER_JS: &str = include_str!("viewer.js");
 const SELFCHECK_JS: &str = include_str!("selfcheck.js");
 
@@ -43,6 +43,9 @@ pub(crate) fn render(d: &ReportData) -> String {
     trajectory_section(&mut h, d);
     error_section(&mut h, d);
     angle_section(&mut h, d);
+    if let Some(g) = &d.gait {
+        super::gait::gait_section(&mut h, g);
+    }
     skin_section(&mut h, d);
     super::dynamics::dynamics_section(&mut h, d, PLOT_MAX_POINTS);
     tables_section(&mut h, d);
@@ -144,7 +147,7 @@ fn replay_section(h: &mut String, d: &ReportData, stride: usize) {
             "<div class=\"viewer\"><canvas id=\"view\" aria-label=\"3D replay\"></canvas>",
             "<div class=\"hint\">drag: orbit · wheel: zoom · double-click: reset · space: play/pause · ←/→: step</div></div>",
             "<div class=\"controls\"><button id=\"play\" type=\"button\">Play</button>",
-            "<input id=\"slider\" type=\"range\" min=\"0\" max=\"{max}\" value=\"0\" aria-label=\"time\">",
+            "<input id=\"slider\" type=\"range\" min=\"0\" max=\"{max}\" value=\"0\" aria-label=\"time\"{list}>{ticks}",
             "<span id=\"clock\" class=\"clock\">0.000 s</span>",
             "<label>speed <select id=\"speed\"><option value=\"0.1\">0.1×</option><option value=\"0.25\">0.25×</option>",
             "<option value=\"0.5\">0.5×</option><option value=\"1\" selected>1×</option><option value=\"2\">2×</option>",
@@ -160,6 +163,17 @@ fn replay_section(h: &mut String, d: &ReportData, stride: usize) {
             "<span><i class=\"ax\"></i>local axes x y z{frames}</span><span class=\"note\">{note}</span></div></section>\n"
         ),
         max = shown.saturating_sub(1),
+        list = if d.gait.as_ref().is_some_and(|g| !g.events.is_empty()) {
+            " list=\"gait-events\""
+        } else {
+            ""
+        },
+        ticks = d
+            .gait
+            .as_ref()
+            .filter(|g| !g.events.is_empty())
+            .map(|g| super::gait::slider_ticks(g, d, stride))
+            .unwrap_or_default(),
         frames = if d.frames.is_empty() {
             String::new()
         } else {
@@ -396,6 +410,9 @@ fn angle_section(h: &mut String, d: &ReportData) {
         p.height = 250.0;
         p.time_cursor = true;
         p.max_points = PLOT_MAX_POINTS;
+        if let Some(g) = &d.gait {
+            p.marks = super::gait::event_marks(g);
+        }
         // Short legend names: the component without the joint's prefix (`knee_flexion` →
         // `flexion`), or its first word (`φ about x` → `φ`). A legend that would run into the
         // title is left out: the caption below names the colours too.

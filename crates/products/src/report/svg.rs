@@ -43,6 +43,26 @@ impl Line {
     }
 }
 
+/// A filled band between two curves over the same x (mean ± SD).
+#[derive(Debug, Clone)]
+pub struct Band {
+    /// CSS colour of the fill (drawn at 18 % opacity).
+    pub color: String,
+    /// `(x, lower, upper)` in x order.
+    pub points: Vec<(f64, f64, f64)>,
+}
+
+/// A vertical line across the plot at an x (an event: a toe-off, a foot strike).
+#[derive(Debug, Clone)]
+pub struct Mark {
+    /// Its x.
+    pub x: f64,
+    /// CSS colour.
+    pub color: String,
+    /// Drawn dashed.
+    pub dashed: bool,
+}
+
 /// A line plot.
 #[derive(Debug, Clone)]
 pub struct Plot {
@@ -66,6 +86,12 @@ pub struct Plot {
     pub max_points: usize,
     /// Add a hidden vertical cursor the page's script moves to the replay's time (x = time).
     pub time_cursor: bool,
+    /// Filled bands, drawn under the lines.
+    pub bands: Vec<Band>,
+    /// Vertical lines, drawn under the lines; outside the x range they are left out.
+    pub marks: Vec<Mark>,
+    /// A fixed x range instead of the data's (0–100 % of a gait cycle).
+    pub x_range: Option<(f64, f64)>,
 }
 
 impl Plot {
@@ -82,6 +108,9 @@ impl Plot {
             legend: true,
             max_points: 2000,
             time_cursor: false,
+            bands: Vec::new(),
+            marks: Vec::new(),
+            x_range: None,
         }
     }
 
@@ -95,6 +124,15 @@ impl Plot {
             r = Some(match r {
                 None => ((*x, *x), (*y, *y)),
                 Some(((a, b), (c, d))) => ((a.min(*x), b.max(*x)), (c.min(*y), d.max(*y))),
+            });
+        }
+        for &(x, lo, hi) in self.bands.iter().flat_map(|b| b.points.iter()) {
+            if !(x.is_finite() && lo.is_finite() && hi.is_finite()) {
+                continue;
+            }
+            r = Some(match r {
+                None => ((x, x), (lo.min(hi), lo.max(hi))),
+                Some(((a, b), (c, d))) => ((a.min(x), b.max(x)), (c.min(lo), d.max(hi))),
             });
         }
         r
@@ -113,6 +151,10 @@ impl Plot {
             "plot nodata"
         };
         let ((x_lo, x_hi), (y_lo, y_hi)) = range.unwrap_or(((0.0, 1.0), (0.0, 1.0)));
+        let (x_lo, x_hi) = match self.x_range {
+            Some((a, b)) if a.is_finite() && b.is_finite() && a < b => (a, b),
+            _ => (x_lo, x_hi),
+        };
         let (x_lo, x_hi) = widen(x_lo, x_hi);
         let (y_lo, y_hi) = match self.y_range {
             Some((a, b)) if a.is_finite() && b.is_finite() && a < b => (a, b),
@@ -216,6 +258,53 @@ impl Plot {
             num(mt + ph / 2.0),
             esc(&self.y_label)
         );
+        // Bands and marks under the lines.
+        for b in &self.bands {
+            let pts: Vec<&(f64, f64, f64)> = b
+                .points
+                .iter()
+                .filter(|(x, lo, hi)| x.is_finite() && lo.is_finite() && hi.is_finite())
+                .collect();
+            if pts.len() < 2 {
+                continue;
+            }
+            let mut d = String::new();
+            for (k, (x, _, hi)) in pts.iter().enumerate() {
+                let _ = write!(
+                    d,
+                    "{}{},{}",
+                    if k == 0 { "M" } else { "L" },
+                    num(sx(*x)),
+                    num(sy(*hi))
+                );
+            }
+            for (x, lo, _) in pts.iter().rev() {
+                let _ = write!(d, "L{},{}", num(sx(*x)), num(sy(*lo)));
+            }
+            let _ = write!(
+                s,
+                r#"<path class="band" d="{d}Z" fill="{}" fill-opacity="0.18" stroke="none"/>"#,
+                esc(&b.color)
+            );
+        }
+        for m in &self.marks {
+            if !(m.x.is_finite() && m.x >= x_lo && m.x <= x_hi) {
+                continue;
+            }
+            let _ = write!(
+                s,
+                r#"<line class="mark" x1="{x}" x2="{x}" y1="{}" y2="{}" stroke="{}" stroke-width="1"{}/>"#,
+                num(mt),
+                num(mt + ph),
+                esc(&m.color),
+                if m.dashed {
+                    r#" stroke-dasharray="4 3""#
+                } else {
+                    ""
+                },
+                x = num(sx(m.x))
+            );
+        }
         // Lines.
         for line in &self.lines {
             let pts = decimate_line(&line.points, self.max_points);
