@@ -134,3 +134,63 @@ fn kinematic_events_parameters_and_curves_match_the_truth() {
         }
     }
 }
+
+/// The report's gait section on the simulated walk: each side's mean curve is the closed form
+/// (the walk is periodic, so every cycle is the same), its SD nil, its toe-off the true stance;
+/// the page draws a band and a toe-off line per side and plot, and marks the events.
+#[test]
+fn report_gait_section_shows_the_truth() {
+    use linkfit::report::gait::GaitReport;
+    let sim = simulate_walk(&WalkOptions::default()).unwrap();
+    let model = linkfit::model::load("paper-lower-body").unwrap();
+    let req = FitRequest::new("", "paper-lower-body");
+    let f = linkfit::pipeline::run_trial(&req, model, None, sim.trial.clone(), None).unwrap();
+    let c = f.cycles.as_ref().expect("cycles (auto: kinematics)");
+    let g = GaitReport::from_cycles(c);
+    let t = &sim.truth;
+    for (k, side) in [(0, Side::Right), (1, Side::Left)] {
+        let to = g.toe_off_percent[k].unwrap();
+        assert!(
+            (to - t.stance_percent).abs() / t.stance_percent < 0.01,
+            "{to}"
+        );
+        assert_eq!(g.cycles[k], c.side(side).cycles.len());
+    }
+    let knee = g.plots.iter().find(|p| p.title == "knee flexion").unwrap();
+    for (curves, joint, side) in [
+        (&knee.right, "r_knee", Side::Right),
+        (&knee.left, "l_knee", Side::Left),
+    ] {
+        let curves = curves.as_ref().unwrap();
+        let mean = curves.mean.as_ref().unwrap();
+        let sd = curves.sd.as_ref().unwrap();
+        let cycles = &c.side(side).cycles;
+        for (p, (m, s)) in mean.iter().zip(sd).enumerate() {
+            // The closed form at each cycle's own p %, averaged.
+            let v: Vec<f64> = cycles
+                .iter()
+                .map(|cy| {
+                    let time =
+                        cy.start.time_s + (cy.end.time_s - cy.start.time_s) * p as f64 / 100.0;
+                    t.clinical(joint, time).unwrap()[0].to_degrees()
+                })
+                .collect();
+            let want = v.iter().sum::<f64>() / v.len() as f64;
+            let want_sd =
+                (v.iter().map(|x| (x - want).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt();
+            assert!((m - want).abs() < 1e-4, "{joint} {p} %: {m} vs {want}");
+            assert!(
+                (s - want_sd).abs() < 1e-4,
+                "{joint} {p} %: SD {s} vs {want_sd}"
+            );
+            // The cycles differ only by where a frame-sampled event falls: a small SD.
+            assert!(*s < 0.1, "{joint} {p} %: SD {s}");
+        }
+    }
+    assert_eq!(g.plots.len(), 9, "hip, knee, ankle × three planes");
+    let html = linkfit::report::render_html(&linkfit::report::ReportData::from_fitted(&f));
+    assert!(html.contains("<section id=\"gait\">"));
+    assert_eq!(html.matches("class=\"band\"").count(), 9 * 2);
+    assert!(html.matches("class=\"mark\"").count() >= 9 * 2 + c.events.len());
+    assert!(html.contains("list=\"gait-events\""));
+}

@@ -18,6 +18,12 @@
 //!   installs), calls a progress callback after each trial, and writes `batch.json`
 //!   ([`BatchSummary`]) atomically. One bad trial never stops the others: its error message is
 //!   its entry in the summary.
+//! - Gait cycles are pooled per subject folder (the folder that holds the trial files): every
+//!   cycle of every trial of the folder that has cycles, their mean and SD curves and
+//!   spatio-temporal parameters ([`linkfit_core::cycles::pool`]), as a clinical report pools
+//!   the strides of several walks. `batch.json` lists each subject's pooled means and SDs under
+//!   `subjects`, and `OUT/pooled-<folder>/report.html` shows them (left and right cycles, mean
+//!   ± SD, the spatio-temporal table).
 //!
 //! Inputs are only ever read.
 
@@ -29,6 +35,7 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use crate::pipeline::{FitRequest, PipelineError};
+use linkfit_core::cycles::GaitCycles;
 use linkfit_core::estimate::Fit;
 use linkfit_data::model::labels::LabelMap;
 use linkfit_data::Model;
@@ -96,6 +103,45 @@ pub struct BatchSummary {
     pub seconds: f64,
     /// One entry per trial.
     pub trials: Vec<TrialResult>,
+    /// Gait cycles pooled per subject folder (folders whose trials gave cycles).
+    pub subjects: Vec<SubjectPool>,
+}
+
+/// The gait cycles of one subject folder's trials, pooled (`batch.json`'s `subjects`).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct SubjectPool {
+    /// The folder holding the trial files.
+    pub folder: PathBuf,
+    /// The trials pooled (those of the folder that gave gait cycles), in input order.
+    pub trials: Vec<PathBuf>,
+    /// The pooled report (`OUT/pooled-<folder>/report.html`).
+    pub report: PathBuf,
+    /// Right side: cycles, and the mean and SD of each spatio-temporal parameter.
+    pub right: PooledParams,
+    /// Left side.
+    pub left: PooledParams,
+}
+
+/// One side's pooled spatio-temporal parameters (names as in `cycles.json`).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct PooledParams {
+    /// Cycles pooled.
+    pub cycles: usize,
+    /// Mean per parameter (`null` where no cycle measured it).
+    pub mean: std::collections::BTreeMap<&'static str, Option<f64>>,
+    /// Sample SD per parameter (`null` below two cycles).
+    pub sd: std::collections::BTreeMap<&'static str, Option<f64>>,
+}
+
+impl PooledParams {
+    fn of(s: &linkfit_core::cycles::PooledSide) -> PooledParams {
+        let names = linkfit_core::cycles::spatiotemporal::NAMES;
+        PooledParams {
+            cycles: s.cycles.len(),
+            mean: names.iter().copied().zip(s.params_mean).collect(),
+            sd: names.iter().copied().zip(s.params_sd).collect(),
+        }
+    }
 }
 
 /// Why a batch could not start (a single trial's failure is not one of these: it is recorded in
@@ -374,14 +420,14 @@ fn remove_known_outputs(dir: &Path, top: bool, removed: &mut Vec<PathBuf>) -> Re
     Ok(())
 }
 
-/// Reads, relabels, fits and writes one trial into `out` (created). Returns the fit and the
-/// paths written; the error message names the file and what is wrong.
+/// Reads, relabels, fits and writes one trial into `out` (created). Returns the fit, its gait
+/// cycles and the paths written; the error message names the file and what is wrong.
 pub fn fit_one(
     input: &Path,
     model: &Model,
     opts: &BatchOptions,
     out: &Path,
-) -> Result<(Fit, Vec<PathBuf>), TrialError> {
+) -> Result<(Fit, Option<GaitCycles>, Vec<PathBuf>), TrialError> {
     let rec = crate::pipeline::read_recording(input).map_err(PipelineError::from)?;
     let req = FitRequest {
         trial: input.display().to_string(),
@@ -399,7 +445,7 @@ pub fn fit_one(
         input: input.to_path_buf(),
         error: e.to_string(),
     })?;
-    Ok((fitted.fit, written))
+    Ok((fitted.fit, fitted.cycles, written))
 }
 
 /// Why one trial of a batch failed.
@@ -436,15 +482,15 @@ where
 {
     let t0 = Instant::now();
     let folders = output_folders(inputs, out_dir);
-    let trials: Vec<TrialResult> = inputs
+    let (trials, cycles): (Vec<TrialResult>, Vec<Option<GaitCycles>>) = inputs
         .par_iter()
         .zip(folders.par_iter())
         .map(|(input, out)| {
             let t = Instant::now();
-            let (frames, error, cause) = match fit_one(input, model, opts, out) {
-                Ok((f, _)) => (f.n_frames, None, None),
-                Err(TrialError::Fit(e)) => (0, Some(e.to_string()), Some(Arc::new(e))),
-                Err(e) => (0, Some(e.to_string()), None),
+            let (frames, error, cause, cycles) = match fit_one(input, model, opts, out) {
+                Ok((f, c, _)) => (f.n_frames, None, None, c),
+                Err(TrialError::Fit(e)) => (0, Some(e.to_string()), Some(Arc::new(e)), None),
+                Err(e) => (0, Some(e.to_string()), None, None),
             };
             let result = TrialResult {
                 input: input.clone(),
@@ -456,9 +502,11 @@ where
                 seconds: t.elapsed().as_secs_f64(),
             };
             progress(&result);
-            result
+            (result, cycles)
         })
-        .collect();
+        .unzip();
+    std::fs::create_dir_all(out_dir).map_err(|e| Error::new(out_dir, ErrorKind::Os(e)))?;
+    let subjects = pool_subjects(inputs, &cycles, &folders, out_dir)?;
     let ok = trials.iter().filter(|t| t.is_ok()).count();
     let summary = BatchSummary {
         model: model.name.clone(),
@@ -466,13 +514,84 @@ where
         failed: trials.len() - ok,
         seconds: t0.elapsed().as_secs_f64(),
         trials,
+        subjects,
     };
-    std::fs::create_dir_all(out_dir).map_err(|e| Error::new(out_dir, ErrorKind::Os(e)))?;
     let path = out_dir.join(SUMMARY_FILE);
     let json = serde_json::to_vec_pretty(&summary)
         .map_err(|e| Error::new(&path, ErrorKind::Unwritable(e.to_string())))?;
     linkfit_io::atomic::write_bytes_atomic(&path, &json)?;
     Ok(summary)
+}
+
+/// The gait cycles of each subject folder pooled, and each pool's report written into
+/// `out_dir/pooled-<folder name>/report.html` (`-2`, `-3`… when that name is taken by a trial's
+/// folder or another subject's). Folders in the order of their first trial.
+fn pool_subjects(
+    inputs: &[PathBuf],
+    cycles: &[Option<GaitCycles>],
+    trial_folders: &[PathBuf],
+    out_dir: &Path,
+) -> Result<Vec<SubjectPool>, BatchError> {
+    let mut groups: Vec<(PathBuf, Vec<usize>)> = Vec::new();
+    for (i, (input, c)) in inputs.iter().zip(cycles).enumerate() {
+        if c.is_none() {
+            continue;
+        }
+        let folder = input.parent().map(Path::to_path_buf).unwrap_or_default();
+        match groups.iter_mut().find(|(f, _)| *f == folder) {
+            Some((_, v)) => v.push(i),
+            None => groups.push((folder, vec![i])),
+        }
+    }
+    let mut taken: Vec<String> = trial_folders
+        .iter()
+        .filter_map(|f| f.file_name())
+        .map(|n| n.to_string_lossy().to_lowercase())
+        .collect();
+    let mut out = Vec::new();
+    for (folder, idx) in groups {
+        let stem = resolved(&folder)
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "trials".into());
+        let base = format!("pooled-{stem}");
+        let mut name = base.clone();
+        let mut k = 2;
+        while taken.contains(&name.to_lowercase()) {
+            name = format!("{base}-{k}");
+            k += 1;
+        }
+        taken.push(name.to_lowercase());
+        let list: Vec<&GaitCycles> = idx.iter().filter_map(|&i| cycles[i].as_ref()).collect();
+        let pooled = linkfit_core::cycles::pool(&list);
+        let trials: Vec<PathBuf> = idx.iter().map(|&i| inputs[i].clone()).collect();
+        let g = linkfit_products::report::gait::GaitReport::from_pooled(&pooled);
+        let names: Vec<String> = trials
+            .iter()
+            .map(|t| {
+                t.file_name()
+                    .map(|n| n.to_string_lossy().into_owned())
+                    .unwrap_or_default()
+            })
+            .collect();
+        let html = linkfit_products::report::gait::render_pooled_html(
+            &format!("{stem}: {} walks pooled", trials.len()),
+            &g,
+            &names,
+        );
+        let dir = out_dir.join(&name);
+        std::fs::create_dir_all(&dir).map_err(|e| Error::new(&dir, ErrorKind::Os(e)))?;
+        let report = dir.join(linkfit_products::output::names::REPORT);
+        linkfit_io::atomic::write_bytes_atomic(&report, html.as_bytes())?;
+        out.push(SubjectPool {
+            folder,
+            trials,
+            report,
+            right: PooledParams::of(pooled.side(linkfit_data::model::Side::Right)),
+            left: PooledParams::of(pooled.side(linkfit_data::model::Side::Left)),
+        });
+    }
+    Ok(out)
 }
 
 #[cfg(test)]

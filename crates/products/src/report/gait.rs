@@ -254,7 +254,7 @@ impl GaitReport {
             })
             .collect();
         GaitReport {
-            note: format!("{} trials pooled", p.trials),
+            note: String::new(),
             cycles: [sides[0].cycles.len(), sides[1].cycles.len()],
             trials: p.trials,
             toe_off_percent: [sides[0].params_mean[3], sides[1].params_mean[3]],
@@ -302,8 +302,7 @@ pub(crate) fn gait_section(h: &mut String, g: &GaitReport) {
         h,
         "<section id=\"gait\"><h2>Gait cycles <span class=\"fig\">{} left, {} right cycle{}{}; \
          <span style=\"color:{LEFT_COLOUR}\">left</span> and \
-         <span style=\"color:{RIGHT_COLOUR}\">right</span>: each cycle, mean ± SD, toe-off dashed; \
-         {}</span></h2>",
+         <span style=\"color:{RIGHT_COLOUR}\">right</span>: each cycle, mean ± SD, toe-off dashed{}</span></h2>",
         g.cycles[1],
         g.cycles[0],
         if g.cycles[0] + g.cycles[1] == 1 { "" } else { "s" },
@@ -312,7 +311,11 @@ pub(crate) fn gait_section(h: &mut String, g: &GaitReport) {
         } else {
             String::new()
         },
-        esc(&g.note)
+        if g.note.is_empty() {
+            String::new()
+        } else {
+            format!("; {}", esc(&g.note))
+        }
     );
     h.push_str(
         "<table class=\"num\"><caption>Spatio-temporal parameters, mean ± SD over the cycles</caption>\
