@@ -18,9 +18,11 @@ use linkfit_data::model::{labels::LabelMap, Model, ModelError};
 use linkfit_data::trial::Trial;
 use linkfit_io::{c3d::Parameters, Recording};
 
-pub use linkfit_core::Fitted;
+use linkfit_core::solver::{GlobalError, GlobalOptions, MarkerPositions};
+pub use linkfit_core::{ComparedFit, Fitted};
 pub use linkfit_data::{
-    AngleSequence, DynamicsRequest, EventChoice, FitRequest, MomentFrame, PlateAssignment,
+    AngleSequence, DynamicsRequest, EventChoice, FitRequest, MarkerSource, MomentFrame,
+    PlateAssignment, SolverChoice,
 };
 
 /// A fitted trial ([`Fitted`], which it dereferences to) with what is particular to its file's
@@ -71,6 +73,13 @@ pub enum PipelineError {
     /// Step 3.
     #[error(transparent)]
     Anatomy(#[from] AnatomyError),
+    /// The global solver.
+    #[error(transparent)]
+    Global(#[from] GlobalError),
+    /// The global solver's marker positions are to come from the static trial, and there is
+    /// none.
+    #[error("the global solver's marker positions are to come from the static trial, and no static trial was given")]
+    StaticMarkersWithoutStatic,
     /// Inverse dynamics.
     #[error(transparent)]
     Dynamics(#[from] linkfit_core::dynamics::DynamicsError),
@@ -255,6 +264,10 @@ pub fn run_trial_with(
             error,
         }
     })?;
+    let mut static_for_markers: Option<Trial> = None;
+    if req.marker_positions == MarkerSource::Static && static_trial.is_none() {
+        return Err(PipelineError::StaticMarkersWithoutStatic);
+    }
     if let Some(mut st) = static_trial {
         linkfit_data::model::labels::apply(&mut st, &model, map)?;
         let zeros = ConditionOptions {
@@ -268,6 +281,9 @@ pub fn run_trial_with(
             }
         })?;
         let cal = linkfit_core::estimate::calibrate(&st, &model)?;
+        if req.marker_positions == MarkerSource::Static {
+            static_for_markers = Some(st.clone());
+        }
         let mut copts = CalibrationOptions::default();
         if let Some(t) = req.cluster_tolerance_m {
             copts.max_distance_change_m = t;
@@ -288,8 +304,33 @@ pub fn run_trial_with(
         frames: req.frames,
         ..FitOptions::default()
     };
-    let fit = linkfit_core::estimate::fit(&trial, &model, &opts)?;
-    let kinematics = if model.has_anatomical_frames() || req.angles == AngleSequence::Isb {
+    let chain_fit = linkfit_core::estimate::fit(&trial, &model, &opts)?;
+    let want_global = req.solver == SolverChoice::Global || req.compare_solvers;
+    let global = if want_global {
+        let mut gopts = GlobalOptions::default();
+        if let Some(n) = req.max_iterations {
+            gopts.solver.max_iterations = n;
+        }
+        let from = match &static_for_markers {
+            Some(st) => MarkerPositions::Static(st),
+            None => MarkerPositions::Trial,
+        };
+        Some(linkfit_core::solver::solve_global_with(
+            &trial, &model, &chain_fit, from, &gopts,
+        )?)
+    } else {
+        None
+    };
+    let (fit, other, report) = match (req.solver, global) {
+        (SolverChoice::Global, Some(g)) => (g.fit, Some(chain_fit), Some(g.report)),
+        (_, Some(g)) => (chain_fit, Some(g.fit), Some(g.report)),
+        (_, None) => (chain_fit, None, None),
+    };
+    let other = other.filter(|_| req.compare_solvers);
+    let step3 = |fit: &linkfit_core::estimate::Fit| -> Result<Option<linkfit_core::estimate::Kinematics>, PipelineError> {
+        if !(model.has_anatomical_frames() || req.angles == AngleSequence::Isb) {
+            return Ok(None);
+        }
         let opts = AnatomyOptions {
             sequence: match req.angles {
                 AngleSequence::Xyz => Sequence::Xyz,
@@ -298,7 +339,12 @@ pub fn run_trial_with(
             tentative: req.tentative,
             ..AnatomyOptions::default()
         };
-        let kin = linkfit_core::estimate::anatomical_kinematics(&trial, &model, &fit, &opts)?;
+        Ok(Some(linkfit_core::estimate::anatomical_kinematics(
+            &trial, &model, fit, &opts,
+        )?))
+    };
+    let kinematics = step3(&fit)?;
+    if let Some(kin) = &kinematics {
         for r in &kin.regressions {
             notes.push(format!(
                 "joint {}: {:?} regression centre {:.1} mm from Step 2's",
@@ -307,9 +353,14 @@ pub fn run_trial_with(
                 r.distance_m * 1e3
             ));
         }
-        Some(kin)
-    } else {
-        None
+    }
+    let compared = match other {
+        Some(f) => Some(ComparedFit {
+            solver: req.solver.other(),
+            kinematics: step3(&f)?,
+            fit: f,
+        }),
+        None => None,
     };
     let dynamics = match &req.dynamics {
         Some(d) => {
@@ -354,6 +405,8 @@ pub fn run_trial_with(
         model,
         fit,
         kinematics,
+        global: report,
+        compared,
         conditioning,
         notes,
         dynamics,
@@ -418,6 +471,8 @@ pub fn write_outputs(dir: &Path, f: &Fitted) -> Result<Vec<PathBuf>, linkfit_io:
         input: Some(&input),
         read_warnings: &f.read_warnings,
         cycles: f.cycles.as_ref(),
+        solver: Some((f.request.solver, f.global.as_ref())),
+        compared: f.compared.as_ref().map(|c| (c.solver, &c.fit)),
     };
     linkfit_products::output::write_output(dir, &f.fit, extras)
 }

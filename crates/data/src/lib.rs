@@ -16,6 +16,7 @@ pub mod trial;
 
 pub use model::Model;
 pub use request::{
-    AngleSequence, DynamicsRequest, EventChoice, FitRequest, MomentFrame, PlateAssignment,
+    AngleSequence, DynamicsRequest, EventChoice, FitRequest, MarkerSource, MomentFrame,
+    PlateAssignment, SolverChoice,
 };
 pub use trial::{Markers, Trial};

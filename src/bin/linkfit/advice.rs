@@ -82,6 +82,7 @@ fn pipeline(e: &PipelineError) -> Option<String> {
         PipelineError::Anatomy(e) => anatomy(e),
         PipelineError::Calibration(e) => calibration(e),
         PipelineError::Dynamics(e) => dynamics(e),
+        PipelineError::StaticMarkersWithoutStatic => Some("--static TRIAL".into()),
         PipelineError::Cycles(CycleError::BadOption { .. }) => Some("--event-threshold N".into()),
         PipelineError::Cycles(_) => Some(
             "--events auto detects what it can and makes this a note; --events none turns gait cycles off"

@@ -19,7 +19,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use linkfit::batch::{self, BatchOptions};
 use linkfit::estimate::FrameChoice;
 use linkfit::model::labels::LabelMap;
-use linkfit::pipeline::{AngleSequence, FitRequest};
+use linkfit::pipeline::{AngleSequence, FitRequest, MarkerSource, SolverChoice};
 use linkfit::request::EventChoice;
 
 /// Joint-angle sequence on the command line.
@@ -56,6 +56,24 @@ pub enum Events {
     None,
 }
 
+/// Solver on the command line.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Solver {
+    /// The paper's: each segment's frame on its own, connected by Step 2's joint vectors.
+    PerSegment,
+    /// The whole chain fitted to all markers at once per frame, with the model's joint types.
+    Global,
+}
+
+/// Marker positions on the command line.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum MarkerPositions {
+    /// The trial's means (Eq. 8's v-markers).
+    Trial,
+    /// The static trial's cluster shapes.
+    Static,
+}
+
 /// Arguments of `linkfit fit`.
 #[derive(clap::Args)]
 pub struct Args {
@@ -86,6 +104,23 @@ pub struct Args {
     /// Keep the tentative (link) frames even when the model has anatomical frames.
     #[arg(long)]
     pub tentative: bool,
+    /// Which solver makes the link poses: `per-segment` (the paper's Steps 1-2, the default) or
+    /// `global` (all markers at once, with the model's joint types; starts from per-segment).
+    #[arg(long, value_enum, default_value = "per-segment")]
+    pub solver: Solver,
+    /// Also run the other solver: the report shows both side by side (residuals, angles) and
+    /// summary.json gets `compared_solver`.
+    #[arg(long)]
+    pub compare_solvers: bool,
+    /// The global solver's limit of Levenberg-Marquardt steps per frame (default 50); a frame
+    /// that does not converge within it has no pose, and the outputs say so.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    pub max_iterations: Option<u32>,
+    /// Where the global solver takes the markers' positions in their segments from: `trial`
+    /// (their mean over the trial, the v-markers of Eq. 8) or `static` (each segment's cluster
+    /// as it is in the --static trial).
+    #[arg(long, value_enum, default_value = "trial", requires = "static_trial")]
+    pub marker_positions: MarkerPositions,
     /// Output folder (created if needed).
     #[arg(long)]
     pub out: PathBuf,
@@ -201,6 +236,9 @@ fn run_single(
         "{}",
         linkfit::output::summary_text_noting(&fitted.fit, &crate::advice::for_warning)
     );
+    if let Some(g) = &fitted.global {
+        print!("{}", linkfit::output::global_text(&fitted.fit, g));
+    }
     print!(
         "{}",
         linkfit::output::conditioning_text(&fitted.conditioning, &fitted.model)
@@ -251,6 +289,16 @@ fn request(args: &Args, trial: &Path) -> FitRequest {
         cluster_tolerance_m: args.cluster_tolerance_mm.map(|mm| mm * 1e-3),
         fill_gaps: args.conditioning.fill_gaps,
         lowpass_hz: args.conditioning.lowpass,
+        solver: match args.solver {
+            Solver::PerSegment => SolverChoice::PerSegment,
+            Solver::Global => SolverChoice::Global,
+        },
+        compare_solvers: args.compare_solvers,
+        max_iterations: args.max_iterations,
+        marker_positions: match args.marker_positions {
+            MarkerPositions::Trial => MarkerSource::Trial,
+            MarkerPositions::Static => MarkerSource::Static,
+        },
         dynamics: args.dynamics.request(),
         events: match args.events {
             Events::Auto => EventChoice::Auto,

@@ -1,5 +1,6 @@
 //! The output folder of a fit: `summary.json`, `poses.csv`, `angles.csv`,
-//! `joint_centres.trc`, `vmarkers.trc`, `dynamics.csv` (with inverse dynamics), and the human
+//! `joint_centres.trc`, `vmarkers.trc`, `residuals.csv` (the global solver's), `dynamics.csv`
+//! (with inverse dynamics), and the human
 //! summary printed by `linkfit fit`.
 //!
 //! Every file is written atomically ([`linkfit_io::atomic::write_atomic`]: a temporary file
@@ -19,6 +20,7 @@
 pub mod conditioning;
 pub mod cycles;
 pub mod dynamics;
+mod global;
 mod kinematics;
 mod summary;
 mod tables;
@@ -28,11 +30,13 @@ use std::path::{Path, PathBuf};
 
 use linkfit_core::condition::ConditionReport;
 use linkfit_core::estimate::{Fit, Kinematics, SegmentFrames};
+use linkfit_core::solver::GlobalReport;
 use linkfit_data::model::Model;
-use linkfit_data::FitRequest;
+use linkfit_data::{FitRequest, SolverChoice};
 use linkfit_io::{Error, ErrorKind};
 
 pub use conditioning::{add_conditioning, conditioning_json, conditioning_text};
+pub use global::{compared_json, global_text, residuals_csv, solver_json};
 pub use kinematics::{fit_with_kinematic_poses, kinematics_angles_csv, step3_json};
 pub use summary::{read_input, record_input, summary_json};
 pub use tables::{
@@ -54,6 +58,8 @@ pub mod names {
     pub const JOINT_CENTRES: &str = "joint_centres.trc";
     /// V-marker trajectories ([`super::write_vmarkers_trc`]).
     pub const VMARKERS: &str = "vmarkers.trc";
+    /// The global solver's residuals per frame and marker ([`super::residuals_csv`]).
+    pub const RESIDUALS: &str = "residuals.csv";
     /// The HTML report ([`crate::report`]).
     pub const REPORT: &str = "report.html";
     /// The OpenSim export ([`crate::export::mot`]).
@@ -71,12 +77,13 @@ pub mod names {
     /// Gait cycles: events, cycles, spatio-temporal parameters ([`super::cycles`]).
     pub const CYCLES_JSON: &str = "cycles.json";
     /// Every file above: those of the fit, the report and the exports.
-    pub const ALL: [&str; 13] = [
+    pub const ALL: [&str; 14] = [
         SUMMARY,
         POSES,
         ANGLES,
         JOINT_CENTRES,
         VMARKERS,
+        RESIDUALS,
         REPORT,
         MOT,
         C3D,
@@ -109,6 +116,13 @@ pub struct Extras<'a> {
     pub read_warnings: &'a [String],
     /// Gait cycles: `cycles.csv` and `cycles.json` are written ([`cycles`]).
     pub cycles: Option<&'a linkfit_core::cycles::GaitCycles>,
+    /// The solver that made the fit (`summary.json`: `solver`, [`solver_json`]) and the global
+    /// solver's report when it ran: with the global solver, `residuals.csv`
+    /// ([`residuals_csv`]).
+    pub solver: Option<(SolverChoice, Option<&'a GlobalReport>)>,
+    /// The other solver's fit (`--compare-solvers`): `summary.json` gets `compared_solver`
+    /// ([`compared_json`]).
+    pub compared: Option<(SolverChoice, &'a Fit)>,
 }
 
 /// Writes the output folder of `fit` into `dir` (created if needed) and returns the paths
@@ -162,6 +176,11 @@ pub fn write_output(dir: &Path, fit: &Fit, extras: Extras<'_>) -> Result<Vec<Pat
     let angles = dir.join(names::ANGLES);
     let centres = dir.join(names::JOINT_CENTRES);
     let vmarkers = (!fit.vmarkers.is_empty()).then(|| dir.join(names::VMARKERS));
+    let (solver, global) = extras.solver.unwrap_or((SolverChoice::PerSegment, None));
+    let residuals = match (solver, global) {
+        (SolverChoice::Global, Some(g)) => Some((dir.join(names::RESIDUALS), g)),
+        _ => None,
+    };
     let write_summary = || -> Result<(), Error> {
         let mut json = summary_json(fit);
         if let (Some(k), Some(obj)) = (kin, json.as_object_mut()) {
@@ -179,6 +198,10 @@ pub fn write_output(dir: &Path, fit: &Fit, extras: Extras<'_>) -> Result<Vec<Pat
                     let read = extras.read_warnings.iter().cloned().map(Into::into);
                     list.splice(0..0, read);
                 }
+            }
+            obj.insert("solver".into(), solver_json(fit, solver, global));
+            if let Some((other, of)) = extras.compared {
+                obj.insert("compared_solver".into(), compared_json(of, other, global));
             }
             if let Some(input) = extras.input {
                 let input = serde_json::to_value(input)
@@ -217,6 +240,10 @@ pub fn write_output(dir: &Path, fit: &Fit, extras: Extras<'_>) -> Result<Vec<Pat
         Some(p) => write_vmarkers_trc(p, fit),
         None => Ok(()),
     };
+    let write_residuals = || match &residuals {
+        Some((p, g)) => linkfit_io::atomic::write_atomic(p, |w| residuals_csv(fit, g, w)),
+        None => Ok(()),
+    };
     let dynamics_csv = extras.dynamics.map(|_| dir.join(names::DYNAMICS));
     let write_dynamics = || match (&dynamics_csv, extras.dynamics) {
         (Some(p), Some((_, d))) => {
@@ -237,26 +264,40 @@ pub fn write_output(dir: &Path, fit: &Fit, extras: Extras<'_>) -> Result<Vec<Pat
         linkfit_io::atomic::write_bytes_atomic(js, &bytes)
     };
     // The largest files first, so that the pool's threads finish together.
-    let (((r_vmarkers, r_dynamics), r_poses), ((r_angles, r_centres), (r_summary, r_cycles))) =
-        rayon::join(
-            || rayon::join(|| rayon::join(write_vmarkers, write_dynamics), write_poses),
-            || {
-                rayon::join(
-                    || rayon::join(write_angles, write_centres),
-                    || rayon::join(write_summary, write_cycles),
-                )
-            },
-        );
+    let (
+        (((r_vmarkers, r_dynamics), r_residuals), r_poses),
+        ((r_angles, r_centres), (r_summary, r_cycles)),
+    ) = rayon::join(
+        || {
+            rayon::join(
+                || {
+                    rayon::join(
+                        || rayon::join(write_vmarkers, write_dynamics),
+                        write_residuals,
+                    )
+                },
+                write_poses,
+            )
+        },
+        || {
+            rayon::join(
+                || rayon::join(write_angles, write_centres),
+                || rayon::join(write_summary, write_cycles),
+            )
+        },
+    );
     r_summary?;
     r_poses?;
     r_angles?;
     r_centres?;
     r_vmarkers?;
     r_dynamics?;
+    r_residuals?;
     r_cycles?;
     let mut written = vec![summary, poses, angles, centres];
     written.extend(vmarkers);
     written.extend(dynamics_csv);
+    written.extend(residuals.map(|(p, _)| p));
     if let Some((csv, js)) = cycle_files {
         written.push(csv);
         written.push(js);
