@@ -75,12 +75,17 @@ fn kinematic_events_parameters_and_curves_match_the_truth() {
         let worst = check_events(&sim, &c);
         eprintln!("yaw {yaw}: worst event {worst:.4} frames");
         let t = &sim.truth;
+        let (mut worst_rel, mut worst_curve): (f64, f64) = (0.0, 0.0);
         for side in [Side::Right, Side::Left] {
             let s = c.side(side);
             assert!(s.cycles.len() >= 3, "{side:?}: {} cycles", s.cycles.len());
             for cy in &s.cycles {
                 let p = &cy.params;
-                let rel = |x: f64, want: f64| ((x - want) / want).abs();
+                let mut rel = |x: f64, want: f64| {
+                    let r = ((x - want) / want).abs();
+                    worst_rel = worst_rel.max(r);
+                    r
+                };
                 assert!(rel(p.stride_time_s, t.stride_time_s) < 0.01);
                 assert!(rel(p.cadence_steps_per_min, t.cadence_steps_per_min) < 0.01);
                 assert!(
@@ -130,8 +135,13 @@ fn kinematic_events_parameters_and_curves_match_the_truth() {
                     }
                 }
                 assert!(max_err < 1e-6, "{side:?}: {max_err}");
+                worst_curve = worst_curve.max(max_err);
             }
         }
+        eprintln!(
+            "yaw {yaw}: worst parameter {:.4} %, worst curve {worst_curve:.2e} rad",
+            worst_rel * 100.0
+        );
     }
 }
 

@@ -542,6 +542,26 @@ fn json_nulls(v: &serde_json::Value, path: &str, out: &mut Vec<String>) {
         "length_m",
         "note",
         "analog",
+        // cycles.json: what a cycle or a side does not measure is null (documented).
+        "step_time_s",
+        "cadence_steps_per_min",
+        "stride_time_s",
+        "stance_percent",
+        "swing_percent",
+        "double_support_percent",
+        "stride_length_m",
+        "step_length_m",
+        "step_width_m",
+        "speed_m_s",
+        "foot_off_frame",
+        "foot_off_time_s",
+        "side",
+        "up",
+        "direction",
+        "strike_frame",
+        "off_frame",
+        "strike_time_s",
+        "off_time_s",
     ];
     match v {
         serde_json::Value::Null => {

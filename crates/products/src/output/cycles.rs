@@ -114,7 +114,9 @@ fn event_json(e: &GaitEvent, first_frame: u32) -> Value {
 pub fn params_json(values: &[Option<f64>; 10]) -> Value {
     let mut m = Map::new();
     for (k, name) in NAMES.iter().enumerate() {
-        m.insert((*name).into(), values[k].map_or(Value::Null, Value::from));
+        // Not measured is null; a non-finite value is never written as a number.
+        let v = values[k].filter(|x| x.is_finite());
+        m.insert((*name).into(), v.map_or(Value::Null, Value::from));
     }
     Value::Object(m)
 }
