@@ -414,11 +414,12 @@ fn report_with_both_solvers_checks_itself() {
     let check = self_check(&exe, &page);
     assert_eq!(check["ok"], true, "{check}");
     // Fig. 3b (x, y, z), Fig. 3c, the angle plots (three joints, then the links in the lab),
-    // and the comparison: per-frame errors and three joints.
+    // the comparison: per-frame errors and three joints, and the gait section's plots.
     let angle_plots = data.angles.len() as u64;
+    let gait_plots = data.gait.as_ref().map_or(0, |g| g.plots.len()) as u64;
     assert_eq!(
         check["plots"].as_u64().unwrap(),
-        3 + 1 + angle_plots + 1 + 3,
+        3 + 1 + angle_plots + 1 + 3 + gait_plots,
         "{check}"
     );
     assert_eq!(check["plots_without_data"], 0);

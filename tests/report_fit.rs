@@ -113,11 +113,13 @@ fn check_report(
     assert_eq!(check["ok"], true, "{check}");
     assert_eq!(check["errors"].as_array().map(Vec::len), Some(0));
     assert_eq!(check["plots_without_data"], 0, "{check}");
-    // Fig. 3b (x, y, z), Fig. 3c, one plot per angle series, and the skin grid's cells.
+    // Fig. 3b (x, y, z), Fig. 3c, one plot per angle series, the skin grid's cells, and the
+    // gait section's plots (one per joint and plane) when the trial has gait cycles.
     let skin_cells = data.skin.as_ref().map_or(0, |s| s.cells.len());
+    let gait_plots = data.gait.as_ref().map_or(0, |g| g.plots.len());
     assert_eq!(
         check["plots"],
-        3 + 1 + data.angles.len() + skin_cells,
+        3 + 1 + data.angles.len() + skin_cells + gait_plots,
         "{check}"
     );
     assert_eq!(
