@@ -204,3 +204,50 @@ fn report_gait_section_shows_the_truth() {
     assert!(html.matches("class=\"mark\"").count() >= 9 * 2 + c.events.len());
     assert!(html.contains("list=\"gait-events\""));
 }
+
+/// The true events written as a C3D file's `EVENT` group (first frame 101) and read back:
+/// `--events file` gives every true event at its nearest frame and the parameters within 1 %.
+#[test]
+fn true_events_through_a_c3d_file() {
+    let sim = simulate_walk(&WalkOptions {
+        file_events: true,
+        first_frame: 101,
+        ..WalkOptions::default()
+    })
+    .unwrap();
+    let dir = std::env::temp_dir().join(format!("linkfit-cycles-c3d-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("walk.c3d");
+    linkfit::io::c3d::write(&path, &sim.trial).unwrap();
+    let trial = linkfit::io::read_trial(&path).unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    assert_eq!(trial.events.len(), sim.truth.events.len());
+    let c = fit_and_cycle(
+        &WalkSimulation {
+            trial,
+            truth: sim.truth.clone(),
+        },
+        EventChoice::File,
+    );
+    let rate = sim.truth.options.rate_hz;
+    assert_eq!(c.events.len(), sim.truth.events.len());
+    for (e, t) in c.events.iter().zip(&sim.truth.events) {
+        assert_eq!(e.side, t.side);
+        assert_eq!(e.kind == EventKind::FootStrike, t.strike);
+        assert_eq!(e.frame, (t.time_s * rate).round() as i64, "{e:?} {t:?}");
+        assert!((e.time_s - t.time_s).abs() < 1e-5, "{e:?} {t:?}");
+        assert_eq!(e.source.name(), "file");
+    }
+    for cy in c.all_cycles() {
+        let rel = |x: f64, want: f64| ((x - want) / want).abs();
+        assert!(rel(cy.params.stride_time_s, sim.truth.stride_time_s) < 1e-4);
+        assert!(
+            rel(
+                cy.params.stride_length_m.unwrap(),
+                sim.truth.stride_length_m
+            ) < 0.01
+        );
+        assert!(rel(cy.params.stance_percent.unwrap(), sim.truth.stance_percent) < 0.01);
+    }
+    assert!(c.all_cycles().count() >= 6);
+}

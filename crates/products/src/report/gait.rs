@@ -1,7 +1,8 @@
 //! The report's gait section: per joint and plane, the left (red) and right (green) cycles over
 //! 0–100 % of the gait cycle, each side's mean ± SD as a band, its toe-off (the mean stance)
 //! as a dashed vertical line; the spatio-temporal table (mean ± SD per side, and the number of
-//! cycles); and the events, marked on the time plots of the angles and on the replay's slider.
+//! cycles); and the events, marked on the time plots of the angles (grey, `LFS`, `RFO`…) and on
+//! the replay's slider.
 //!
 //! [`GaitReport`] is plain data (degrees, N·m/kg, W/kg, seconds) made from the cycles of one
 //! trial ([`GaitReport::from_cycles`]) or of several pooled ([`GaitReport::from_pooled`], the
@@ -265,20 +266,26 @@ impl GaitReport {
     }
 }
 
-/// The marks of the events on a time plot: foot strikes solid, foot offs dashed, in the side's
-/// colour.
+/// Colour of the events on the time plots: grey, apart from the plots' own lines.
+const EVENT_COLOUR: &str = "#98a2b3";
+
+/// The marks of the events on a time plot: grey, foot strikes solid, foot offs dashed, each
+/// labelled `LFS`, `RFO`… at its top.
 pub(crate) fn event_marks(g: &GaitReport) -> Vec<Mark> {
     g.events
         .iter()
-        .map(|e| Mark {
-            x: e.time_s,
-            color: if e.side == "left" {
-                LEFT_COLOUR
-            } else {
-                RIGHT_COLOUR
+        .map(|e| {
+            let off = e.kind == EventKind::FootOff.as_str();
+            Mark {
+                x: e.time_s,
+                color: EVENT_COLOUR.into(),
+                dashed: off,
+                label: format!(
+                    "{}{}",
+                    if e.side == "left" { "L" } else { "R" },
+                    if off { "FO" } else { "FS" }
+                ),
             }
-            .into(),
-            dashed: e.kind == EventKind::FootOff.as_str(),
         })
         .collect()
 }
@@ -365,6 +372,7 @@ pub(crate) fn gait_section(h: &mut String, g: &GaitReport) {
                     x: t,
                     color: colour.into(),
                     dashed: true,
+                    label: String::new(),
                 });
             }
             for cy in &c.cycles {

@@ -61,6 +61,8 @@ pub struct Mark {
     pub color: String,
     /// Drawn dashed.
     pub dashed: bool,
+    /// A short label drawn at its top (`LFS`), or empty.
+    pub label: String,
 }
 
 /// A line plot.
@@ -304,6 +306,16 @@ impl Plot {
                 },
                 x = num(sx(m.x))
             );
+            if !m.label.is_empty() {
+                let _ = write!(
+                    s,
+                    r#"<text class="marklabel" x="{}" y="{}" text-anchor="middle" font-size="9" fill="{}">{}</text>"#,
+                    num(sx(m.x)),
+                    num(mt - 3.0),
+                    esc(&m.color),
+                    esc(&m.label)
+                );
+            }
         }
         // Lines.
         for line in &self.lines {
