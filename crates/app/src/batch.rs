@@ -20,7 +20,7 @@
 //!   its entry in the summary.
 //! - Gait cycles are pooled per subject folder (the folder that holds the trial files): every
 //!   cycle of every trial of the folder that has cycles, their mean and SD curves and
-//!   spatio-temporal parameters ([`linkfit_core::cycles::pool`]), as a clinical report pools
+//!   spatio-temporal parameters ([`linkfit_core::cycles::pool()`]), as a clinical report pools
 //!   the strides of several walks. `batch.json` lists each subject's pooled means and SDs under
 //!   `subjects`, and `OUT/pooled-<folder>/report.html` shows them (left and right cycles, mean
 //!   ± SD, the spatio-temporal table).

@@ -17,7 +17,7 @@
 //!    heading, and events from the heel and toe relative to the pelvis (Zeni et al. 2008);
 //! 4. [`resample`]: every variable over every cycle at 101 points, mean and SD;
 //! 5. [`spatiotemporal`]: the parameters of each cycle;
-//! 6. [`pool`]: the cycles of several trials of one subject together.
+//! 6. [`pool`](mod@pool): the cycles of several trials of one subject together.
 //!
 //! [`gait_cycles`] chains them for one trial as [`CycleOptions::events`] says; [`GaitInput`]
 //! holds what it needs beyond the trial (the pelvis, the feet, the variables), and
