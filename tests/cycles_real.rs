@@ -288,6 +288,13 @@ fn btk_and_c3d_org_walks_plates_agree_with_the_files_events() {
         ("BTKData/Input/C3DSamples/others/FunctionalWalk.c3d", 6),
         ("kineticstoolkit/data/walk.c3d", 5),
         ("nimblephysics/data/c3d/JA1Gait35.c3d", 8),
+        // Plates whose centre of pressure lies metres off them (moments in N·mm labelled N·m):
+        // the foot over the plate decides.
+        ("c3dio/tests/c3d_org_samples/sample_03/gait-pig.c3d", 4),
+        (
+            "c3dio/tests/c3d_org_samples/sample_23/Vicon_analysis.c3d",
+            6,
+        ),
     ];
     let mut ran = 0;
     for (rel, n_plate_events) in trials {
@@ -296,6 +303,15 @@ fn btk_and_c3d_org_walks_plates_agree_with_the_files_events() {
         };
         ran += 1;
         let mut t = linkfit::io::read_trial(&path).unwrap();
+        // Older Vicon files store a missing marker as (0, 0, 0).
+        linkfit::condition::condition(
+            &mut t,
+            &linkfit::condition::ConditionOptions {
+                zeros_as_missing: true,
+                ..Default::default()
+            },
+        )
+        .unwrap();
         let input = pig_input(&mut t);
         let rate = t.point_rate_hz;
         let file = file_events(&t).events;

@@ -15,7 +15,10 @@
 //! surface, 0 inside: [`crate::dynamics::assign::distance_to_hull`]); the contact is the foot's
 //! whose median distance is smallest, if at most 0.1 m and the other foot's is not (both feet
 //! on one plate: neither strike can be told from the other's off, and the contact gives no
-//! event).
+//! event). A centre of pressure that lies more than 5 cm off the plate's surface (a file whose
+//! moments are in other units than it states puts it metres away) is not trusted: the contact
+//! is then the foot's whose markers are over the plate (within 2 cm of its outline) in at least
+//! 80 % of the contact's frames while the other foot's are in less than half; else no event.
 
 use nalgebra::Vector3;
 
@@ -31,6 +34,12 @@ pub const MERGE_S: f64 = 0.01;
 pub const MIN_CONTACT_S: f64 = 0.1;
 /// Largest median distance (m) from the centre of pressure to a foot's outline.
 pub const MAX_COP_DISTANCE_M: f64 = 0.1;
+/// A centre of pressure more than this (m, median over the contact) outside the plate's surface
+/// is not trusted: the foot over the plate decides instead.
+pub const MAX_COP_OFF_PLATE_M: f64 = 0.05;
+/// A foot is over the plate when one of its markers lies within this (m) of the plate's
+/// outline, on the surface.
+pub const OVER_PLATE_MARGIN_M: f64 = 0.02;
 
 /// One foot's outline: per marker, its trajectory (m, lab).
 pub struct FootOutline<'a> {
@@ -170,7 +179,70 @@ pub fn plate_events(
                 side: None,
                 decision: String::new(),
             };
+            // A centre of pressure off the plate's surface cannot be trusted (moments in other
+            // units than the file states, a wrong origin): the foot is the one over the plate.
+            let [hx, hy] = g.half_size;
+            let off_rect = |q: [f64; 2]| {
+                let dx = (q[0].abs() - hx).max(0.0);
+                let dy = (q[1].abs() - hy).max(0.0);
+                (dx * dx + dy * dy).sqrt()
+            };
+            let mut cop_off: Vec<f64> = (f0..=f1.max(f0))
+                .filter_map(|t| loads.cop.get(t).copied().flatten())
+                .map(|p| off_rect(on_plate(&p)))
+                .collect();
+            cop_off.sort_by(f64::total_cmp);
+            let cop_off = cop_off.get(cop_off.len() / 2).copied();
+            if cop_off.is_some_and(|d| d > MAX_COP_OFF_PLATE_M) {
+                let over: Vec<(Side, f64)> = feet
+                    .iter()
+                    .filter_map(|foot| {
+                        let (mut seen, mut on) = (0usize, 0usize);
+                        for t in f0..=f1.max(f0) {
+                            let pts: Vec<[f64; 2]> = foot
+                                .markers
+                                .iter()
+                                .filter_map(|m| m.get(t).copied().flatten())
+                                .map(|p| on_plate(&p))
+                                .collect();
+                            if pts.is_empty() {
+                                continue;
+                            }
+                            seen += 1;
+                            if pts.iter().any(|q| off_rect(*q) <= OVER_PLATE_MARGIN_M) {
+                                on += 1;
+                            }
+                        }
+                        (seen > 0).then(|| (foot.side, on as f64 / seen as f64))
+                    })
+                    .collect();
+                let on: Vec<&(Side, f64)> = over.iter().filter(|(_, f)| *f >= 0.8).collect();
+                let partly = over.iter().filter(|(_, f)| *f >= 0.5).count();
+                let off_mm = cop_off.unwrap_or(0.0) * 1e3;
+                match on.as_slice() {
+                    [(side, f)] if partly == 1 => {
+                        c.side = Some(*side);
+                        c.decision = format!(
+                            "{} foot: the centre of pressure lies a median {off_mm:.0} mm off the plate (its moments may be in other units than the file states), and the {} foot's markers are over the plate in {:.0} % of the contact's frames, the other's in less than half",
+                            side_name(*side),
+                            side_name(*side),
+                            f * 100.0
+                        );
+                    }
+                    _ => {
+                        c.decision = format!(
+                            "the centre of pressure lies a median {off_mm:.0} mm off the plate, and no one foot is over the plate throughout the contact ({}): which foot is unknown",
+                            over.iter()
+                                .map(|(s, f)| format!("{} {:.0} % of the frames", side_name(*s), f * 100.0))
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        );
+                    }
+                }
+                dist.clear();
+            }
             match dist.as_slice() {
+                [] if c.side.is_some() || !c.decision.is_empty() => {}
                 [] => {
                     c.decision =
                         "no foot's markers are seen during the contact: which foot is unknown"
