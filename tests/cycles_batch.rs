@@ -58,6 +58,8 @@ fn sample_26_walks_pooled_into_one_report() {
         "{}",
         String::from_utf8_lossy(&run.stderr)
     );
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(stdout.contains("pooled: 5 trials"), "{stdout}");
     let batch: Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("batch.json")).unwrap()).unwrap();
     let subjects = batch["subjects"].as_array().unwrap();

@@ -366,6 +366,16 @@ fn run_batch(
         summary.seconds,
         summary_path.display()
     );
+    for p in &summary.subjects {
+        println!(
+            "gait cycles of {} pooled: {} trials, {} left and {} right cycles; {}",
+            p.folder.display(),
+            p.trials.len(),
+            p.left.cycles,
+            p.right.cycles,
+            p.report.display()
+        );
+    }
     if summary.failed > 0 {
         anyhow::bail!(
             "{} of {} trials failed (their errors are above and in {})",
