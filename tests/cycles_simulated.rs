@@ -251,3 +251,45 @@ fn true_events_through_a_c3d_file() {
     }
     assert!(c.all_cycles().count() >= 6);
 }
+
+/// On a treadmill (the pelvis stays in place, the belt carries the feet back): the walking
+/// direction comes from the pelvis's anterior axis, the kinematic events are still within one
+/// frame of the truth, and lengths and speed are missing (null), never zero.
+#[test]
+fn treadmill_walk_has_events_and_no_lengths() {
+    let o = WalkOptions {
+        yaw_deg: 62.0,
+        ..WalkOptions::default()
+    };
+    let mut sim = simulate_walk(&o).unwrap();
+    // The belt: every marker carried back by the walk's own progression.
+    let heading = nalgebra::Vector3::new(
+        o.yaw_deg.to_radians().cos(),
+        o.yaw_deg.to_radians().sin(),
+        0.0,
+    );
+    let m = &mut sim.trial.markers;
+    for f in 0..m.n_frames() {
+        let back = heading * (o.speed_m_s * f as f64 / o.rate_hz);
+        for i in 0..m.n_markers() {
+            let p = m.get(f, i).map(|p| p - back);
+            m.set(f, i, p);
+        }
+    }
+    let c = fit_and_cycle(&sim, EventChoice::Kinematics);
+    assert!(
+        c.progression.as_ref().is_some_and(|p| !p.progresses),
+        "{:?}",
+        c.progression
+    );
+    let worst = check_events(&sim, &c);
+    eprintln!("treadmill: worst event {worst:.4} frames");
+    assert!(c.all_cycles().count() >= 6);
+    for cy in c.all_cycles() {
+        assert!(cy.params.stride_length_m.is_none(), "{:?}", cy.params);
+        assert!(cy.params.speed_m_s.is_none());
+        let rel =
+            (cy.params.stride_time_s - sim.truth.stride_time_s).abs() / sim.truth.stride_time_s;
+        assert!(rel < 0.01);
+    }
+}
