@@ -117,6 +117,9 @@ pub(crate) fn dynamics_section(h: &mut String, d: &ReportData, max_points: usize
         p.height = 250.0;
         p.time_cursor = true;
         p.max_points = max_points;
+        if let Some(g) = &d.gait {
+            p.marks = super::gait::event_marks(g);
+        }
         let chars: usize = s.lines.iter().map(|l| l.0.chars().count()).sum();
         p.legend = chars + s.title.chars().count() <= 40;
         for (k, (name, v)) in s.lines.iter().enumerate() {
