@@ -1,8 +1,8 @@
 //! The report's gait section: per joint and plane, the left (red) and right (green) cycles over
 //! 0–100 % of the gait cycle, each side's mean ± SD as a band, its toe-off (the mean stance)
 //! as a dashed vertical line; the spatio-temporal table (mean ± SD per side, and the number of
-//! cycles); and the events, marked on the time plots of the angles (grey, `LFS`, `RFO`…) and on
-//! the replay's slider.
+//! cycles); and the events, marked on the time plots of the angles and dynamics (grey, `LFS`,
+//! `RFO`…) and on the replay's slider.
 //!
 //! [`GaitReport`] is plain data (degrees, N·m/kg, W/kg, seconds) made from the cycles of one
 //! trial ([`GaitReport::from_cycles`]) or of several pooled ([`GaitReport::from_pooled`], the
