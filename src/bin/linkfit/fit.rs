@@ -43,12 +43,13 @@ pub enum Frames {
 /// Where gait events come from, on the command line.
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Events {
-    /// The file's events; else the force platforms for the steps on them and the kinematics
-    /// for the rest; no cycles (with a note) when none of them gives any.
+    /// The file's events; when it has none or they make no cycle, the force platforms for the
+    /// steps on them and the kinematics for the rest; no cycles (with a note) when none of
+    /// them gives any.
     Auto,
     /// The file's events (C3D EVENT group, header events) only.
     File,
-    /// The force platforms only (vertical force through 20 N).
+    /// The force platforms only (vertical force through --event-threshold, 20 N).
     Plates,
     /// The kinematics only (heel and toe relative to the pelvis, Zeni et al. 2008).
     Kinematics,
@@ -140,7 +141,7 @@ pub struct Args {
     /// Inverse dynamics: --dynamics, --mass, --grf, --grf-setup, --plate, --moments-in.
     #[command(flatten)]
     pub dynamics: crate::dynamics_args::DynamicsArgs,
-    /// Gait events for the gait cycles (`cycles.csv`, `cycles.json`): see `Events`. With
+    /// Where the gait events of the gait cycles (`cycles.csv`, `cycles.json`) come from. With
     /// `file`, `plates` or `kinematics`, a trial whose events make no cycle is an error.
     #[arg(long, value_enum, default_value = "auto")]
     pub events: Events,
