@@ -174,6 +174,15 @@ pub fn read_recording(path: &Path) -> Result<Recording, linkfit_io::Error> {
         let e = std::io::Error::new(std::io::ErrorKind::NotFound, msg);
         return Err(Error::new(path, ErrorKind::Os(e)));
     }
+    if matches!(
+        linkfit_io::FileKind::from_path(path),
+        Ok(linkfit_io::FileKind::Csv)
+    ) {
+        return Err(Error::new(
+            path,
+            ErrorKind::Unsupported("CSV is an output format; read C3D or TRC".into()),
+        ));
+    }
     if !linkfit_io::is_trial_file(path) {
         return Err(Error::new(path, ErrorKind::NotATrial));
     }
@@ -215,10 +224,24 @@ pub fn run(req: &FitRequest) -> Result<FittedTrial, PipelineError> {
         rec.c3d.as_ref(),
     )?;
     fitted.read_warnings = rec.warnings;
+    fitted.input_files = input_files(req)?;
     Ok(FittedTrial {
         fitted,
         c3d_parameters: rec.c3d,
     })
+}
+
+/// The size and SHA-256 of the request's trial and static trial, for
+/// [`Fitted::input_files`].
+pub fn input_files(req: &FitRequest) -> Result<Vec<linkfit_data::InputFile>, linkfit_io::Error> {
+    let mut files = vec![linkfit_io::digest::input_file(
+        "trial",
+        Path::new(&req.trial),
+    )?];
+    if let Some(s) = &req.static_trial {
+        files.push(linkfit_io::digest::input_file("static", Path::new(s))?);
+    }
+    Ok(files)
 }
 
 /// Fits an already-read trial (and static trial) with an already-loaded model: the part of
@@ -249,7 +272,7 @@ pub fn run_trial_with(
     if let Some(st) = &static_trial {
         check_range(st)?;
     }
-    linkfit_data::model::labels::apply(&mut trial, &model, map)?;
+    let relabel = linkfit_data::model::labels::apply(&mut trial, &model, map)?;
     // Gap detection always; exact (0, 0, 0) samples are occlusions in some exporters' files,
     // never data; filling and filtering when asked.
     let copts = ConditionOptions {
@@ -321,7 +344,7 @@ pub fn run_trial_with(
     } else {
         None
     };
-    let (fit, other, report) = match (req.solver, global) {
+    let (mut fit, other, report) = match (req.solver, global) {
         (SolverChoice::Global, Some(g)) => (g.fit, Some(chain_fit), Some(g.report)),
         (_, Some(g)) => (chain_fit, Some(g.fit), Some(g.report)),
         (_, None) => (chain_fit, None, None),
@@ -346,12 +369,21 @@ pub fn run_trial_with(
     let kinematics = step3(&fit)?;
     if let Some(kin) = &kinematics {
         for r in &kin.regressions {
-            notes.push(format!(
-                "joint {}: {:?} regression centre {:.1} mm from Step 2's",
-                r.joint,
-                r.method,
-                r.distance_m * 1e3
-            ));
+            if r.distance_m > linkfit_core::estimate::REGRESSION_DISAGREES_M {
+                fit.warnings
+                    .push(linkfit_core::estimate::Warning::RegressionDisagrees {
+                        joint: r.joint.clone(),
+                        method: format!("{:?}", r.method),
+                        distance_m: r.distance_m,
+                    });
+            } else {
+                notes.push(format!(
+                    "joint {}: {:?} regression centre {:.1} mm from Step 2's",
+                    r.joint,
+                    r.method,
+                    r.distance_m * 1e3
+                ));
+            }
         }
     }
     let compared = match other {
@@ -412,6 +444,8 @@ pub fn run_trial_with(
         dynamics,
         cycles,
         read_warnings: Vec::new(),
+        renamed_labels: relabel.renamed,
+        input_files: Vec::new(),
     })
 }
 
@@ -471,6 +505,8 @@ pub fn write_outputs(dir: &Path, f: &Fitted) -> Result<Vec<PathBuf>, linkfit_io:
         input: Some(&input),
         read_warnings: &f.read_warnings,
         cycles: f.cycles.as_ref(),
+        renamed_labels: &f.renamed_labels,
+        input_files: &f.input_files,
         solver: Some((f.request.solver, f.global.as_ref())),
         compared: f.compared.as_ref().map(|c| (c.solver, &c.fit)),
     };
