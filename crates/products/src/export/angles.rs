@@ -26,9 +26,6 @@
 use linkfit_core::estimate::{EulerAngles, Fit, FrameKind, Kinematics, Sequence};
 use nalgebra::{Matrix3, Vector3};
 
-/// A segment's name and its posture per frame (`None` where missing).
-type NamedPostures<'a> = (&'a str, Vec<Option<Matrix3<f64>>>);
-
 /// The Euler components' names.
 pub const EULER_COMPONENTS: [&str; 3] = ["phi", "theta", "psi"];
 
@@ -168,7 +165,7 @@ impl<'a> AngleSource<'a> {
     /// a lab axis reads about (0, 0, 0) whatever the lab calls up, and the angles read as the
     /// segment's obliquity (φ), rotation (θ) and tilt (ψ) in the lab.
     pub fn link_angles(&self) -> Vec<AngleTrack> {
-        let (seq, postures): (Sequence, Vec<NamedPostures<'_>>) = match self.kinematics {
+        let (seq, postures): (Sequence, Vec<(&str, Postures)>) = match self.kinematics {
             Some(k) => (
                 k.sequence,
                 k.segments
@@ -204,6 +201,9 @@ impl<'a> AngleSource<'a> {
             .collect()
     }
 }
+
+/// A segment's posture per frame, `None` where it has none.
+type Postures = Vec<Option<Matrix3<f64>>>;
 
 /// The lab's axes relabelled in the anatomical convention, as columns in lab coordinates: y the
 /// lab axis (±x, ±y or ±z) nearest the mean of the root's y axes (proximal: up), x the
