@@ -529,7 +529,17 @@ pub fn run(
         }
         None => None,
     };
+    let cycles = crate::pipeline::gait_cycles(
+        req,
+        &trial,
+        &model,
+        &fit,
+        Some(&kinematics),
+        dynamics.as_ref(),
+        &mut notes,
+    )?;
     Ok(Fitted {
+        cycles,
         request: req.clone(),
         trial,
         model,

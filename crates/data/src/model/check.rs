@@ -74,6 +74,15 @@ pub(crate) fn build(file: &ModelFile, text: &str, origin: &Path) -> Result<Model
     let (mut segments, joints) =
         assemble(file, &order, &parent, frames, weights, &file_joints, &src)?;
     check_triad_joints(file, &order, &segments, &joints, &src)?;
+    // Heel and toe markers of feet (gait cycles).
+    for (new, &old) in order.iter().enumerate() {
+        let s = &file.segments[old];
+        let (heel, toe) = super::gait::heel_and_toe(s, &segments[new]).map_err(|(span, m)| {
+            src.err(Some(span), format!("segment {}: {m}", s.name.get_ref()))
+        })?;
+        segments[new].heel = heel;
+        segments[new].toe = toe;
+    }
     for (new, &old) in order.iter().enumerate() {
         let s = &file.segments[old];
         let Some(a) = &s.anatomical else { continue };
@@ -631,6 +640,8 @@ fn assemble(
                 anatomical: None,
                 weights: std::mem::take(&mut weights[old]),
                 inertia: None,
+                heel: None,
+                toe: None,
             }
         })
         .collect();

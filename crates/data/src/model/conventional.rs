@@ -181,6 +181,8 @@ impl ConventionalDef {
             anatomical: None,
             weights: vec![1.0; roles.len()],
             inertia: None,
+            heel: None,
+            toe: None,
         };
         // Inertial parameters as Plug-in Gait takes them: Dempster's, between the joint
         // centres (the foot from the ankle centre to the toe marker).
@@ -210,6 +212,9 @@ impl ConventionalDef {
             let mut shank = seg(&format!("{p}_shank"), Some(base), &[&tib, &ank]);
             shank.inertia = Some(inertia(BsipPart::Shank, j("knee"), j("ankle")));
             let mut foot = seg(&format!("{p}_foot"), Some(base + 1), &[&toe, &hee]);
+            // Gait events from the kinematics time the heel and toe markers.
+            foot.heel = Some(Point::Marker(self.marker(&hee)));
+            foot.toe = Some(Point::Marker(self.marker(&toe)));
             foot.inertia = Some(inertia(
                 BsipPart::Foot,
                 j("ankle"),

@@ -11,6 +11,7 @@ pub mod check;
 pub mod conventional;
 mod error;
 pub mod file;
+mod gait;
 pub mod inertia;
 pub mod labels;
 pub mod measurements;
@@ -124,6 +125,11 @@ pub struct Segment {
     pub weights: Vec<f64>,
     /// The segment's inertial parameters for inverse dynamics ([`inertia`]), when declared.
     pub inertia: Option<InertiaDef>,
+    /// The heel marker of a foot segment (`heel = "CT"`): its foot strikes for gait cycles
+    /// (see `linkfit_core::cycles`), a marker or landmark of the segment or a `mid(...)` of them.
+    pub heel: Option<Point>,
+    /// The toe marker of a foot segment (`toe = "MTP2"`): its foot offs.
+    pub toe: Option<Point>,
 }
 
 /// A local axis of a frame: of an anatomical frame definition, or the direction of a skin-motion

@@ -101,6 +101,8 @@ mod tests {
                     anatomical: None,
                     weights: vec![1.0; 4],
                     inertia: None,
+                    heel: None,
+                    toe: None,
                 },
                 Segment {
                     name: "thigh".into(),
@@ -112,6 +114,8 @@ mod tests {
                     anatomical: None,
                     weights: vec![1.0; 3],
                     inertia: None,
+                    heel: None,
+                    toe: None,
                 },
                 Segment {
                     name: "shank".into(),
@@ -123,6 +127,8 @@ mod tests {
                     anatomical: None,
                     weights: vec![1.0; 4],
                     inertia: None,
+                    heel: None,
+                    toe: None,
                 },
                 Segment {
                     name: "foot".into(),
@@ -134,6 +140,8 @@ mod tests {
                     anatomical: None,
                     weights: vec![1.0; 3],
                     inertia: None,
+                    heel: None,
+                    toe: None,
                 },
             ],
             joints: vec![
@@ -182,6 +190,8 @@ mod tests {
         for s in &mut m.segments {
             s.anatomical = None;
             s.inertia = None;
+            s.heel = None;
+            s.toe = None;
         }
         for j in &mut m.joints {
             j.kind = None;
