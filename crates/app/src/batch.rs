@@ -440,39 +440,58 @@ where
         .par_iter()
         .zip(folders.par_iter())
         .map(|(input, out)| {
-            let t = Instant::now();
-            let (frames, error, cause) = match fit_one(input, model, opts, out) {
-                Ok((f, _)) => (f.n_frames, None, None),
-                Err(TrialError::Fit(e)) => (0, Some(e.to_string()), Some(Arc::new(e))),
-                Err(e) => (0, Some(e.to_string()), None),
-            };
-            let result = TrialResult {
-                input: input.clone(),
-                output: out.clone(),
-                status: if error.is_none() { "ok" } else { "failed" },
-                frames,
-                error,
-                cause,
-                seconds: t.elapsed().as_secs_f64(),
-            };
+            let result = trial_result(input, model, opts, out);
             progress(&result);
             result
         })
         .collect();
-    let ok = trials.iter().filter(|t| t.is_ok()).count();
-    let summary = BatchSummary {
-        model: model.name.clone(),
-        ok,
-        failed: trials.len() - ok,
-        seconds: t0.elapsed().as_secs_f64(),
-        trials,
+    let summary = BatchSummary::new(model, trials, t0.elapsed().as_secs_f64());
+    write_summary(out_dir, &summary)?;
+    Ok(summary)
+}
+
+/// Fits one trial of a batch into `out` ([`fit_one`]) and says what happened: the entry of
+/// `batch.json` for it. A failure is the entry's error message, never a panic or a lost batch.
+pub fn trial_result(input: &Path, model: &Model, opts: &BatchOptions, out: &Path) -> TrialResult {
+    let t = Instant::now();
+    let (frames, error, cause) = match fit_one(input, model, opts, out) {
+        Ok((f, _)) => (f.n_frames, None, None),
+        Err(TrialError::Fit(e)) => (0, Some(e.to_string()), Some(Arc::new(e))),
+        Err(e) => (0, Some(e.to_string()), None),
     };
+    TrialResult {
+        input: input.to_path_buf(),
+        output: out.to_path_buf(),
+        status: if error.is_none() { "ok" } else { "failed" },
+        frames,
+        error,
+        cause,
+        seconds: t.elapsed().as_secs_f64(),
+    }
+}
+
+impl BatchSummary {
+    /// The summary of `trials` (in input order) fitted with `model` in `seconds` of wall time.
+    pub fn new(model: &Model, trials: Vec<TrialResult>, seconds: f64) -> BatchSummary {
+        let ok = trials.iter().filter(|t| t.is_ok()).count();
+        BatchSummary {
+            model: model.name.clone(),
+            ok,
+            failed: trials.len() - ok,
+            seconds,
+            trials,
+        }
+    }
+}
+
+/// Writes `out_dir/batch.json` (atomically; the folder is created if needed).
+pub fn write_summary(out_dir: &Path, summary: &BatchSummary) -> Result<(), BatchError> {
     std::fs::create_dir_all(out_dir).map_err(|e| Error::new(out_dir, ErrorKind::Os(e)))?;
     let path = out_dir.join(SUMMARY_FILE);
-    let json = serde_json::to_vec_pretty(&summary)
+    let json = serde_json::to_vec_pretty(summary)
         .map_err(|e| Error::new(&path, ErrorKind::Unwritable(e.to_string())))?;
     linkfit_io::atomic::write_bytes_atomic(&path, &json)?;
-    Ok(summary)
+    Ok(())
 }
 
 #[cfg(test)]

@@ -347,16 +347,66 @@ pub fn run_trial_with(
     })
 }
 
+/// What [`write_outputs`] records beside the fit of `f`, with `input` as the recorded request.
+fn extras<'a>(f: &'a Fitted, input: &'a FitRequest) -> linkfit_products::output::Extras<'a> {
+    linkfit_products::output::Extras {
+        kinematics: f.kinematics.as_ref(),
+        conditioning: Some((&f.model, &f.conditioning)),
+        dynamics: f.dynamics.as_ref().map(|d| (&f.model, d)),
+        input: Some(input),
+        read_warnings: &f.read_warnings,
+    }
+}
+
+/// The content of the `summary.json` that [`write_outputs`] writes for `f` (the request with
+/// absolute paths under `input`), without writing it.
+pub fn summary_json(f: &Fitted) -> serde_json::Value {
+    let input = f.request.with_absolute_paths();
+    // A request is strings, numbers and booleans: always representable in JSON.
+    linkfit_products::output::output_summary_json(&f.fit, &extras(f, &input))
+        .unwrap_or(serde_json::Value::Null)
+}
+
+/// Why the HTML report of a fit could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    /// The skin-motion analysis asked for the report.
+    #[error("the skin-motion analysis of {segment} for the report")]
+    Skin {
+        /// The segment analysed.
+        segment: String,
+        /// What went wrong.
+        #[source]
+        error: linkfit_core::skin::SkinError,
+    },
+    /// Writing the page.
+    #[error(transparent)]
+    Io(#[from] linkfit_io::Error),
+}
+
+/// Writes the HTML report of `f` to `path` (atomically), with the skin-motion sensitivity grid
+/// (paper Fig. 4) of segment `skin` when given: the analysis of `linkfit skin` with its default
+/// options (1 cm slips along the segment's local axes).
+pub fn write_report(path: &Path, f: &Fitted, skin: Option<&str>) -> Result<(), ReportError> {
+    let mut data = linkfit_products::report::ReportData::from_fitted(f);
+    if let Some(segment) = skin {
+        let opts = linkfit_core::skin::SkinOptions::default();
+        let analysis =
+            linkfit_core::skin::analyse_fitted(f, segment, None, &opts).map_err(|error| {
+                ReportError::Skin {
+                    segment: segment.to_string(),
+                    error,
+                }
+            })?;
+        data.skin = Some(linkfit_products::skin::output::report_grid(&analysis));
+    }
+    linkfit_products::report::write_report(path, &data)?;
+    Ok(())
+}
+
 /// Writes the output folder of `f` into `dir` (see [`linkfit_products::output`]) and records the request
 /// (with absolute paths) under `input` in its `summary.json`. Returns the files written.
 pub fn write_outputs(dir: &Path, f: &Fitted) -> Result<Vec<PathBuf>, linkfit_io::Error> {
     let input = f.request.with_absolute_paths();
-    let extras = linkfit_products::output::Extras {
-        kinematics: f.kinematics.as_ref(),
-        conditioning: Some((&f.model, &f.conditioning)),
-        dynamics: f.dynamics.as_ref().map(|d| (&f.model, d)),
-        input: Some(&input),
-        read_warnings: &f.read_warnings,
-    };
-    linkfit_products::output::write_output(dir, &f.fit, extras)
+    linkfit_products::output::write_output(dir, &f.fit, extras(f, &input))
 }

@@ -345,6 +345,12 @@ impl Markers {
     pub fn raw_metres(&self) -> &[[f64; 3]] {
         &self.xyz
     }
+
+    /// The raw frame-major array in metres (NaN for missing samples), taken out without a copy:
+    /// for a front end that hands it on as an array of its own (Python's NumPy).
+    pub fn into_raw_metres(self) -> Vec<[f64; 3]> {
+        self.xyz
+    }
 }
 
 /// One analog channel, sampled at [`Analog::rate_hz`], in physical units

@@ -6,7 +6,6 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use linkfit::skin::SkinOptions;
 
 /// Arguments of `linkfit report`.
 #[derive(clap::Args)]
@@ -50,13 +49,7 @@ pub fn refit(dir: &Path) -> anyhow::Result<FittedTrial> {
 /// Writes the report of `f` to `path`, with the skin-motion sensitivity grid (paper Fig. 4) of
 /// segment `skin` when given: the analysis of `linkfit skin` with its default options.
 pub fn write(path: &Path, f: &Fitted, skin: Option<&str>) -> anyhow::Result<()> {
-    let mut data = linkfit::report::ReportData::from_fitted(f);
-    if let Some(segment) = skin {
-        let analysis = linkfit::skin::analyse_fitted(f, segment, None, &SkinOptions::default())
-            .with_context(|| format!("the skin-motion analysis of {segment} for the report"))?;
-        data.skin = Some(linkfit::skin::output::report_grid(&analysis));
-    }
-    linkfit::report::write_report(path, &data)?;
+    linkfit::pipeline::write_report(path, f, skin)?;
     Ok(())
 }
 

@@ -142,6 +142,38 @@ pub fn write_fit_conditioned(
     )
 }
 
+/// The content of the `summary.json` that [`write_output`] writes for `fit` with `extras`:
+/// [`summary_json`], with `step3`, `conditioning`, `dynamics`, the reader's warnings (first
+/// under `warnings`) and `input` as `extras` holds them. Fails only when the request cannot be
+/// represented in JSON.
+pub fn output_summary_json(
+    fit: &Fit,
+    extras: &Extras<'_>,
+) -> Result<serde_json::Value, serde_json::Error> {
+    let mut json = summary_json(fit);
+    if let (Some(k), Some(obj)) = (extras.kinematics, json.as_object_mut()) {
+        obj.insert("step3".into(), step3_json(k));
+    }
+    if let Some((model, report)) = extras.conditioning {
+        add_conditioning(&mut json, fit, model, report);
+    }
+    if let (Some((model, d)), Some(obj)) = (extras.dynamics, json.as_object_mut()) {
+        obj.insert("dynamics".into(), dynamics::dynamics_json(fit, model, d));
+    }
+    if let Some(obj) = json.as_object_mut() {
+        if !extras.read_warnings.is_empty() {
+            if let Some(serde_json::Value::Array(list)) = obj.get_mut("warnings") {
+                let read = extras.read_warnings.iter().cloned().map(Into::into);
+                list.splice(0..0, read);
+            }
+        }
+        if let Some(input) = extras.input {
+            obj.insert("input".into(), serde_json::to_value(input)?);
+        }
+    }
+    Ok(json)
+}
+
 /// As [`write_fit`], with whatever `extras` holds. The files are written in parallel; on an
 /// error, the first failing file in the order above is reported (the others are still
 /// complete or absent, never half written).
@@ -154,29 +186,8 @@ pub fn write_output(dir: &Path, fit: &Fit, extras: Extras<'_>) -> Result<Vec<Pat
     let centres = dir.join(names::JOINT_CENTRES);
     let vmarkers = (!fit.vmarkers.is_empty()).then(|| dir.join(names::VMARKERS));
     let write_summary = || -> Result<(), Error> {
-        let mut json = summary_json(fit);
-        if let (Some(k), Some(obj)) = (kin, json.as_object_mut()) {
-            obj.insert("step3".into(), step3_json(k));
-        }
-        if let Some((model, report)) = extras.conditioning {
-            add_conditioning(&mut json, fit, model, report);
-        }
-        if let (Some((model, d)), Some(obj)) = (extras.dynamics, json.as_object_mut()) {
-            obj.insert("dynamics".into(), dynamics::dynamics_json(fit, model, d));
-        }
-        if let Some(obj) = json.as_object_mut() {
-            if !extras.read_warnings.is_empty() {
-                if let Some(serde_json::Value::Array(list)) = obj.get_mut("warnings") {
-                    let read = extras.read_warnings.iter().cloned().map(Into::into);
-                    list.splice(0..0, read);
-                }
-            }
-            if let Some(input) = extras.input {
-                let input = serde_json::to_value(input)
-                    .map_err(|e| Error::new(&summary, ErrorKind::Unwritable(e.to_string())))?;
-                obj.insert("input".into(), input);
-            }
-        }
+        let json = output_summary_json(fit, &extras)
+            .map_err(|e| Error::new(&summary, ErrorKind::Unwritable(e.to_string())))?;
         let bytes = serde_json::to_vec_pretty(&json)
             .map_err(|e| Error::new(&summary, ErrorKind::Unwritable(e.to_string())))?;
         linkfit_io::atomic::write_bytes_atomic(&summary, &bytes)

@@ -1,0 +1,109 @@
+//! linkfit's errors as Python exceptions, with the messages of the command line.
+//!
+//! The exception classes live in the Python package (`linkfit/errors.py`), so that they can
+//! take two bases (a missing trial file is both a `linkfit.ReadError` and a
+//! `FileNotFoundError`); this module looks them up when it raises one. The message is the
+//! error and its causes joined by `": "`, exactly as `linkfit` prints it after `error: `
+//! (without the command-line flag it may add in parentheses, which has a keyword of its own
+//! here).
+
+use pyo3::exceptions::PyRuntimeError;
+use pyo3::prelude::*;
+
+use linkfit_app::batch::BatchError;
+use linkfit_app::pipeline::{PipelineError, ReportError};
+
+/// Which exception class of `linkfit.errors` an error becomes.
+#[derive(Debug, Clone, Copy)]
+pub enum Kind {
+    /// `ReadError`: a trial, static trial, label map or force file could not be read.
+    Read,
+    /// `TrialNotFoundError` (a `ReadError` and a `FileNotFoundError`): no such file.
+    NotFound,
+    /// `ModelError`: the model, or matching it to the trial's labels.
+    Model,
+    /// `FitError`: conditioning, calibration, Steps 1–3, dynamics, skin analysis.
+    Fit,
+    /// `OutputError`: the output folder is unsafe, or writing into it failed.
+    Output,
+}
+
+impl Kind {
+    fn class_name(self) -> &'static str {
+        match self {
+            Kind::Read => "ReadError",
+            Kind::NotFound => "TrialNotFoundError",
+            Kind::Model => "ModelError",
+            Kind::Fit => "FitError",
+            Kind::Output => "OutputError",
+        }
+    }
+}
+
+/// The message `linkfit` prints for `e`: the error and its causes, joined by `": "`.
+pub fn message(e: &(dyn std::error::Error + 'static)) -> String {
+    let mut s = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        s.push_str(": ");
+        s.push_str(&c.to_string());
+        cause = c.source();
+    }
+    s
+}
+
+/// The exception `kind` with `msg`.
+pub fn raise(py: Python<'_>, kind: Kind, msg: String) -> PyErr {
+    let class = py
+        .import("linkfit.errors")
+        .and_then(|m| m.getattr(kind.class_name()));
+    match class {
+        Ok(class) => match class.call1((msg.clone(),)) {
+            Ok(instance) => PyErr::from_value(instance),
+            Err(e) => e,
+        },
+        // The package is incomplete (the extension imported on its own): still an exception.
+        Err(_) => PyRuntimeError::new_err(msg),
+    }
+}
+
+/// The exception of a read error.
+pub fn io(py: Python<'_>, e: &linkfit_io::Error) -> PyErr {
+    let kind = match &e.kind {
+        linkfit_io::ErrorKind::Os(os) if os.kind() == std::io::ErrorKind::NotFound => {
+            Kind::NotFound
+        }
+        _ => Kind::Read,
+    };
+    raise(py, kind, message(e))
+}
+
+/// The exception of a failed fit (whichever stage failed).
+pub fn pipeline(py: Python<'_>, e: &PipelineError) -> PyErr {
+    match e {
+        PipelineError::Io(io_err) => io(py, io_err),
+        PipelineError::Model(_) => raise(py, Kind::Model, message(e)),
+        _ => raise(py, Kind::Fit, message(e)),
+    }
+}
+
+/// The exception of a model that cannot be loaded.
+pub fn model(py: Python<'_>, e: &linkfit_data::model::ModelError) -> PyErr {
+    raise(py, Kind::Model, message(e))
+}
+
+/// The exception of an output folder that cannot be used.
+pub fn batch(py: Python<'_>, e: &BatchError) -> PyErr {
+    match e {
+        BatchError::Input { .. } => raise(py, Kind::Read, message(e)),
+        _ => raise(py, Kind::Output, message(e)),
+    }
+}
+
+/// The exception of a report that cannot be written.
+pub fn report(py: Python<'_>, e: &ReportError) -> PyErr {
+    match e {
+        ReportError::Skin { .. } => raise(py, Kind::Fit, message(e)),
+        ReportError::Io(_) => raise(py, Kind::Output, message(e)),
+    }
+}
