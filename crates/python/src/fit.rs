@@ -680,10 +680,18 @@ impl PyFit {
     }
 
     /// The text `linkfit fit` prints for this fit: joints, segments, v-marker errors (cm),
-    /// warnings and the conditioning.
+    /// warnings (with the keyword that helps, where the command line names its flag) and the
+    /// conditioning.
     fn text(&self) -> String {
         let f = self.fitted();
-        let mut s = linkfit_products::output::summary_text(&f.fit);
+        // The command line names the flag that helps with a warning; here, the keyword.
+        let keyword = |w: &linkfit_core::estimate::Warning| match w {
+            linkfit_core::estimate::Warning::FragileTriad { .. } => {
+                Some("frames=\"cluster\"".to_string())
+            }
+            _ => None,
+        };
+        let mut s = linkfit_products::output::summary_text_noting(&f.fit, &keyword);
         s.push_str(&linkfit_products::output::conditioning_text(
             &f.conditioning,
             &f.model,
