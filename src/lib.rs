@@ -50,7 +50,7 @@
 //! # Ok(()) }
 //! ```
 
-pub use linkfit_app::{batch, pipeline};
+pub use linkfit_app::{batch, pipeline, remedy};
 pub use linkfit_core::{condition, dynamics, estimate, simulate, Fitted};
 pub use linkfit_data::{loads, model, request, trial};
 pub use linkfit_io as io;

@@ -113,7 +113,7 @@ pub const MAX_COORDINATE_M: f64 = 1_099_511_627_776.0;
 fn check_range(trial: &Trial) -> Result<(), PipelineError> {
     if !(trial.point_rate_hz.is_finite() && trial.point_rate_hz > 0.0) {
         return Err(PipelineError::BadRate {
-            source_name: trial.source.clone(),
+            source_name: trial.source_name(),
             rate_hz: trial.point_rate_hz,
         });
     }
@@ -131,7 +131,7 @@ fn check_range(trial: &Trial) -> Result<(), PipelineError> {
                 .into_iter()
                 .fold(0.0, |a: f64, v| if v.abs() > a.abs() { v } else { a });
             Err(PipelineError::OutOfRange {
-                source_name: trial.source.clone(),
+                source_name: trial.source_name(),
                 marker: trial
                     .markers
                     .labels()
@@ -246,7 +246,7 @@ pub fn run_trial_with(
     };
     let conditioning = linkfit_core::condition::condition(&mut trial, &copts).map_err(|error| {
         PipelineError::Condition {
-            source_name: trial.source.clone(),
+            source_name: trial.source_name(),
             error,
         }
     })?;
@@ -258,7 +258,7 @@ pub fn run_trial_with(
         };
         linkfit_core::condition::condition(&mut st, &zeros).map_err(|error| {
             PipelineError::Condition {
-                source_name: st.source.clone(),
+                source_name: st.source_name(),
                 error,
             }
         })?;

@@ -3,15 +3,38 @@
 //! The exception classes live in the Python package (`linkfit/errors.py`), so that they can
 //! take two bases (a missing trial file is both a `linkfit.ReadError` and a
 //! `FileNotFoundError`); this module looks them up when it raises one. The message is the
-//! error and its causes joined by `": "`, exactly as `linkfit` prints it after `error: `
-//! (without the command-line flag it may add in parentheses, which has a keyword of its own
-//! here).
+//! error and its causes joined by `": "`, exactly as `linkfit` prints it after `error: `; where
+//! the command line adds the flag that helps in parentheses (`(--map FILE)`), the message adds
+//! the keyword of `linkfit.fit` that does the same (`(map=PATH)`), both from
+//! [`linkfit_app::remedy`].
 
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 
 use linkfit_app::batch::BatchError;
 use linkfit_app::pipeline::{PipelineError, ReportError};
+use linkfit_app::remedy::{self, Remedy};
+
+/// The keyword of a remedy, as a message names it.
+pub fn keyword(r: Remedy) -> String {
+    match r {
+        Remedy::Map => "map=PATH".into(),
+        Remedy::Static => "static=TRIAL".into(),
+        Remedy::FramesCluster => "frames=\"cluster\"".into(),
+        Remedy::ClusterTolerance => "cluster_tolerance_mm=MM".into(),
+        Remedy::Lowpass => "lowpass=HZ".into(),
+        Remedy::Mass => "mass=KG".into(),
+        Remedy::Plate => "plates={N: \"SIDE\"}".into(),
+        Remedy::PlateNone(p) => format!("plates={{{p}: \"none\"}}"),
+        Remedy::Out => "another out_dir".into(),
+        Remedy::ForceOrOut => "force=True, or another out_dir".into(),
+    }
+}
+
+/// [`message`] of `e`, with the keyword that helps in parentheses.
+pub fn advised(e: &(dyn std::error::Error + 'static)) -> String {
+    remedy::with_remedy(message(e), remedy::for_error(e).map(keyword).as_deref())
+}
 
 /// Which exception class of `linkfit.errors` an error becomes.
 #[derive(Debug, Clone, Copy)]
@@ -82,8 +105,11 @@ pub fn io(py: Python<'_>, e: &linkfit_io::Error) -> PyErr {
 pub fn pipeline(py: Python<'_>, e: &PipelineError) -> PyErr {
     match e {
         PipelineError::Io(io_err) => io(py, io_err),
-        PipelineError::Model(_) => raise(py, Kind::Model, message(e)),
-        _ => raise(py, Kind::Fit, message(e)),
+        PipelineError::Model(_)
+        | PipelineError::Fit(linkfit_core::estimate::FitError::MarkersAbsent { .. }) => {
+            raise(py, Kind::Model, advised(e))
+        }
+        _ => raise(py, Kind::Fit, advised(e)),
     }
 }
 
@@ -95,15 +121,15 @@ pub fn model(py: Python<'_>, e: &linkfit_data::model::ModelError) -> PyErr {
 /// The exception of an output folder that cannot be used.
 pub fn batch(py: Python<'_>, e: &BatchError) -> PyErr {
     match e {
-        BatchError::Input { .. } => raise(py, Kind::Read, message(e)),
-        _ => raise(py, Kind::Output, message(e)),
+        BatchError::Input { .. } => raise(py, Kind::Read, advised(e)),
+        _ => raise(py, Kind::Output, advised(e)),
     }
 }
 
 /// The exception of a report that cannot be written.
 pub fn report(py: Python<'_>, e: &ReportError) -> PyErr {
     match e {
-        ReportError::Skin { .. } => raise(py, Kind::Fit, message(e)),
+        ReportError::Skin { .. } => raise(py, Kind::Fit, advised(e)),
         ReportError::Io(_) => raise(py, Kind::Output, message(e)),
     }
 }

@@ -636,10 +636,16 @@ impl PyFit {
     }
 
     /// What the pipeline reports beside the fit (calibrated landmarks, regression distances,
-    /// dynamics notes), one line each, as `linkfit fit` prints them first.
+    /// dynamics notes), one line each, as `linkfit fit` prints them first (with the keyword
+    /// that helps where it names its flag).
     #[getter]
     fn notes(&self) -> Vec<String> {
-        self.fitted().notes.clone()
+        let remedy = |n: &str| linkfit_app::remedy::for_note(n).map(errors::keyword);
+        self.fitted()
+            .notes
+            .iter()
+            .map(|n| linkfit_app::remedy::with_remedy(n, remedy(n).as_deref()))
+            .collect()
     }
 
     /// Number of frames.
@@ -685,11 +691,8 @@ impl PyFit {
     fn text(&self) -> String {
         let f = self.fitted();
         // The command line names the flag that helps with a warning; here, the keyword.
-        let keyword = |w: &linkfit_core::estimate::Warning| match w {
-            linkfit_core::estimate::Warning::FragileTriad { .. } => {
-                Some("frames=\"cluster\"".to_string())
-            }
-            _ => None,
+        let keyword = |w: &linkfit_core::estimate::Warning| {
+            linkfit_app::remedy::for_warning(w).map(errors::keyword)
         };
         let mut s = linkfit_products::output::summary_text_noting(&f.fit, &keyword);
         s.push_str(&linkfit_products::output::conditioning_text(

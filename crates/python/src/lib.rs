@@ -148,7 +148,7 @@ fn skin<'py>(
         Ok(v) => v,
         Err(Failure::Fit(e)) => return Err(e.into_py(py)),
         Err(Failure::Skin(e)) => {
-            return Err(errors::raise(py, errors::Kind::Fit, errors::message(&e)))
+            return Err(errors::raise(py, errors::Kind::Fit, errors::advised(&e)))
         }
     };
     let text = serde_json::to_string(&json).map_err(|e| PyValueError::new_err(e.to_string()))?;

@@ -1,0 +1,204 @@
+"""Type stubs of the extension module ``linkfit._linkfit`` (the Rust bindings).
+
+Units: positions in metres in the lab (global) frame, angles in degrees, times in seconds,
+rates in Hz. NaN marks a missing value, never zero.
+"""
+
+import os
+from typing import Any, Dict, List, Literal, Mapping, Optional, Sequence, Tuple, Union
+
+import numpy as np
+import numpy.typing as npt
+
+_Path = Union[str, "os.PathLike[str]"]
+_F64 = npt.NDArray[np.float64]
+_Event = Union[Tuple[str, str, float], Mapping[str, Any]]
+
+__version__: str
+
+class Trial:
+    """A recording: marker positions as a NumPy array, with its analog data, plates, events."""
+
+    @staticmethod
+    def from_arrays(
+        points: _F64,
+        labels: Sequence[str],
+        rate: float,
+        first_frame: int = 1,
+        events: Optional[Sequence[_Event]] = None,
+        source: str = "",
+    ) -> "Trial":
+        """A trial from a ``(frames, markers, 3)`` float64 array in metres (NaN for missing)."""
+    @property
+    def points(self) -> _F64:
+        """``(frames, markers, 3)`` float64, metres, lab frame, NaN where missing (no copy)."""
+    @property
+    def labels(self) -> List[str]:
+        """The marker labels, in the order of the points' second axis."""
+    @property
+    def rate(self) -> float:
+        """The point rate, Hz."""
+    @property
+    def first_frame(self) -> int:
+        """The number of the first frame, as the file counts it."""
+    @property
+    def frames(self) -> int:
+        """Number of frames."""
+    @property
+    def source(self) -> str:
+        """The file it was read from ('' for a trial made in memory)."""
+    @property
+    def units(self) -> str:
+        """The file's length unit ('mm', 'm', ...); points are always metres."""
+    @property
+    def warnings(self) -> List[str]:
+        """What the reader had to resolve in the file, one line each."""
+    @property
+    def analog(self) -> Optional[Dict[str, Any]]:
+        """``rate``, ``labels``, ``units``, ``descriptions`` and ``values`` (samples, channels)."""
+    @property
+    def force_platforms(self) -> List[Dict[str, Any]]:
+        """``type``, ``corners`` (4, 3) m, ``origin`` (3,) m, ``channels``, ``cal_matrix``, ``zero``."""
+    @property
+    def events(self) -> List[Dict[str, Any]]:
+        """``label``, ``context``, ``time`` (s), in time order."""
+    def __len__(self) -> int: ...
+    def __repr__(self) -> str: ...
+
+class Fit:
+    """A fitted trial: the results of ``linkfit fit`` as NumPy arrays."""
+
+    @property
+    def joint_centres(self) -> Dict[str, _F64]:
+        """Joint name -> ``(frames, 3)`` float64, metres, lab frame, NaN where missing."""
+    @property
+    def poses(self) -> Dict[str, _F64]:
+        """Segment name -> ``(frames, 4, 4)`` homogeneous transforms ``[[A, o], [0, 0, 0, 1]]``."""
+    @property
+    def angles(self) -> Dict[str, _F64]:
+        """Joint name -> ``(frames, 3)`` Euler angles (phi, theta, psi), degrees."""
+    @property
+    def clinical(self) -> Dict[str, _F64]:
+        """``<joint>_flexion`` ... -> ``(frames,)`` degrees (with anatomical frames)."""
+    @property
+    def vmarker_errors(self) -> Dict[str, _F64]:
+        """Marker label -> ``(frames,)`` distance to its v-marker, metres (paper Eq. 8)."""
+    @property
+    def dynamics(self) -> Optional[Dict[str, Dict[str, Optional[_F64]]]]:
+        """Joint -> ``force`` (N), ``moment`` (N·m), ``power`` (W), ``clinical_moment`` (N·m)."""
+    @property
+    def summary(self) -> Dict[str, Any]:
+        """The content of ``summary.json``."""
+    @property
+    def warnings(self) -> List[str]:
+        """The reader's and the fit's warnings, one line each."""
+    @property
+    def notes(self) -> List[str]:
+        """What the pipeline reports beside the fit, one line each."""
+    @property
+    def frames(self) -> int:
+        """Number of frames."""
+    @property
+    def rate(self) -> float:
+        """The point rate, Hz."""
+    @property
+    def first_frame(self) -> int:
+        """The number of the first frame, as the file counts it."""
+    @property
+    def times(self) -> _F64:
+        """``(frames,)`` seconds from the first frame."""
+    @property
+    def model(self) -> str:
+        """The model's name."""
+    @property
+    def source(self) -> str:
+        """The trial's file ('' for a trial made in memory)."""
+    def text(self) -> str:
+        """The text that ``linkfit fit`` prints for this fit."""
+    def to_pandas(self) -> Any:
+        """``angles.csv`` as a ``pandas.DataFrame`` (needs pandas)."""
+    def _angle_table(self) -> Tuple[List[str], _F64]:
+        """The columns of ``angles.csv`` and a ``(frames, columns)`` array."""
+    def write(
+        self,
+        out_dir: _Path,
+        report: bool = False,
+        export: Optional[Sequence[Literal["mot", "c3d", "bvh", "sto", "all"]]] = None,
+        skin: Optional[str] = None,
+        force: bool = False,
+    ) -> List[str]:
+        """Write the output folder of ``linkfit fit``; returns the paths written."""
+    def __repr__(self) -> str: ...
+
+def read(path: _Path) -> Trial:
+    """Read a C3D or TRC file."""
+
+def fit(
+    trial: Union[Trial, _Path],
+    model: str = "paper-right-leg",
+    *,
+    frames: Optional[Literal["triad", "cluster"]] = None,
+    static: Optional[Union[Trial, _Path]] = None,
+    map: Optional[_Path] = None,
+    angles: Literal["xyz", "isb"] = "xyz",
+    tentative: bool = False,
+    fill_gaps: Optional[int] = None,
+    lowpass: Optional[float] = None,
+    cluster_tolerance_mm: Optional[float] = None,
+    dynamics: bool = False,
+    mass: Optional[float] = None,
+    grf: Optional[_Path] = None,
+    grf_setup: Optional[_Path] = None,
+    plates: Optional[Mapping[int, str]] = None,
+    moments_in: Literal["proximal", "distal", "jcs", "lab"] = "proximal",
+) -> Fit:
+    """Fit ``model`` to ``trial`` as ``linkfit fit`` does (the GIL released while it runs)."""
+
+def skin(
+    trial: Union[Trial, _Path],
+    model: str,
+    segment: str,
+    markers: Optional[Sequence[str]] = None,
+    amplitude: float = 0.01,
+    frequency: Optional[float] = None,
+    rank: bool = False,
+    map: Optional[_Path] = None,
+    static_trial: Optional[Union[Trial, _Path]] = None,
+) -> Dict[str, Any]:
+    """The skin-motion sensitivity of ``segment`` (use ``linkfit.skin``, which takes ``static``)."""
+
+def simulate(
+    frames: int = 1200,
+    rate: float = 300.0,
+    noise_mm: float = 0.0,
+    artefact_mm: float = 0.0,
+    gaps: int = 0,
+    gap_frames: int = 30,
+    seed: int = 1,
+    yaw_deg: float = 0.0,
+    contact: bool = False,
+    mass: float = 75.0,
+    plate_noise_n: float = 0.0,
+) -> Tuple[Trial, Dict[str, Any]]:
+    """A synthetic walk of ``paper-right-leg`` and its ground truth."""
+
+def models() -> List[Dict[str, Any]]:
+    """The built-in models."""
+
+def _batch_plan(
+    paths: Sequence[_Path], out: _Path, force: bool, extra_inputs: Sequence[_Path]
+) -> Tuple[List[str], List[str]]:
+    """The trials of ``paths`` and their output folders under ``out`` (checked)."""
+
+def _batch_trial(
+    input: _Path, output: _Path, model: str, options: Optional[Mapping[str, Any]] = None
+) -> Dict[str, Any]:
+    """Fit one trial of a batch; its entry of ``batch.json``."""
+
+def _write_batch_summary(
+    out: _Path, model: str, records: List[Dict[str, Any]], seconds: float
+) -> None:
+    """Write ``out/batch.json``."""
+
+def _check_options(model: str, options: Optional[Mapping[str, Any]] = None) -> None:
+    """Raise what a fit with ``model`` and ``options`` would raise before reading a trial."""
