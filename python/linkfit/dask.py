@@ -46,7 +46,9 @@ def fit_many(paths, model, out, client=None, force=False, **fit_options):
 
     Returns one dict per trial, in input order: ``input``, ``output``, ``status`` (``"ok"`` or
     ``"failed"``), ``error`` (failed trials only: the message of ``linkfit fit``), ``frames``
-    (0 when failed), ``seconds`` (the trial's wall time on its worker).
+    (0 when failed), ``seconds`` (the trial's wall time on its worker). Paths are absolute
+    (the workers may run in other folders, or on other machines), so the records are those of
+    ``linkfit fit`` given the same paths absolute.
     """
     try:
         from dask.distributed import Client, LocalCluster
@@ -98,10 +100,6 @@ def fit_many(paths, model, out, client=None, force=False, **fit_options):
         if own is not None:
             client.close()
             own.close()
-    # As given (the command line records the paths as it was given them).
-    for r, i, f in zip(records, inputs, folders):
-        r["input"] = i
-        r["output"] = f
     _linkfit._write_batch_summary(out, model, records, time.perf_counter() - t0)
     return records
 
