@@ -7,7 +7,13 @@ import numpy as np
 import pytest
 
 import linkfit
-from conftest import load_json, read_csv, read_trc
+from conftest import load_json, need, read_csv, read_trc
+
+
+def _has(module):
+    import importlib.util
+
+    return importlib.util.find_spec(module) is not None
 
 
 def test_joint_centres_equal_the_command_lines(cli_qualisys, qualisys):
@@ -85,7 +91,8 @@ def test_angles_and_poses_equal_the_command_lines_tables(cli_qualisys, qualisys)
 
 
 def test_to_pandas_is_angles_csv(cli_qualisys, qualisys):
-    pd = pytest.importorskip("pandas")
+    need(_has("pandas"), "pandas (pip install pandas)")
+    import pandas as pd
     f = linkfit.fit(qualisys, model="paper-right-leg")
     df = f.to_pandas()
     ref = pd.read_csv(cli_qualisys / "angles.csv")

@@ -377,7 +377,7 @@ pub enum ReportError {
         segment: String,
         /// What went wrong.
         #[source]
-        error: linkfit_core::skin::SkinError,
+        error: Box<linkfit_core::skin::SkinError>,
     },
     /// Writing the page.
     #[error(transparent)]
@@ -395,7 +395,7 @@ pub fn write_report(path: &Path, f: &Fitted, skin: Option<&str>) -> Result<(), R
             linkfit_core::skin::analyse_fitted(f, segment, None, &opts).map_err(|error| {
                 ReportError::Skin {
                     segment: segment.to_string(),
-                    error,
+                    error: Box::new(error),
                 }
             })?;
         data.skin = Some(linkfit_products::skin::output::report_grid(&analysis));

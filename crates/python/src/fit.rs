@@ -521,28 +521,33 @@ impl PyFit {
     /// The columns `<joint>_phi`, `_theta`, `_psi` of `angles.csv`.
     #[getter]
     fn angles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let joints: Vec<String> = self
-            .fitted()
-            .fit
-            .joints
-            .iter()
-            .map(|j| j.name.clone())
-            .collect();
-        let cols = self.angle_columns();
         let d = PyDict::new(py);
-        for j in joints {
-            let get = |a: &str| {
-                let key = format!("{j}_{a}");
-                cols.iter().find(|(n, _)| *n == key).map(|(_, v)| v.clone())
-            };
-            if let (Some(phi), Some(theta), Some(psi)) = (get("phi"), get("theta"), get("psi")) {
-                let rows = phi
-                    .iter()
-                    .zip(&theta)
-                    .zip(&psi)
-                    .map(|((a, b), c)| [*a, *b, *c])
-                    .collect::<Vec<_>>();
-                d.set_item(&j, array_n3(py, rows.into_iter())?)?;
+        let deg = 180.0 / std::f64::consts::PI;
+        let row = |e: Option<EulerAngles>| {
+            e.map_or([f64::NAN; 3], |e| [e.phi * deg, e.theta * deg, e.psi * deg])
+        };
+        let f = self.fitted();
+        match &f.kinematics {
+            Some(kin) => {
+                for j in &kin.joints {
+                    d.set_item(&j.name, array_n3(py, j.euler.iter().map(|e| row(*e)))?)?;
+                }
+            }
+            None => {
+                let fit = &f.fit;
+                for j in &fit.joints {
+                    let (u, l) = (&fit.segments[j.parent].link, &fit.segments[j.child].link);
+                    let rows = (0..fit.n_frames).map(|t| {
+                        row(match (u.pose(t), l.pose(t)) {
+                            (Some(u), Some(l)) => Some(EulerAngles::of(
+                                &u.rotation.tr_mul(&l.rotation),
+                                Sequence::Xyz,
+                            )),
+                            _ => None,
+                        })
+                    });
+                    d.set_item(&j.name, array_n3(py, rows)?)?;
+                }
             }
         }
         Ok(d)
@@ -559,14 +564,19 @@ impl PyFit {
         let Some(kin) = &self.fitted().kinematics else {
             return Ok(d);
         };
-        let names: Vec<String> = kin
-            .joints
-            .iter()
-            .flat_map(|j| j.clinical_columns())
-            .collect();
-        for (name, v) in self.angle_columns() {
-            if names.contains(&name) {
-                d.set_item(name, PyArray1::from_vec(py, v))?;
+        let deg = 180.0 / std::f64::consts::PI;
+        let n = self.fitted().fit.n_frames;
+        for j in kin.joints.iter().filter(|j| j.kind.is_some()) {
+            let mut cols = [vec![f64::NAN; n], vec![f64::NAN; n], vec![f64::NAN; n]];
+            for t in 0..n {
+                if let Some(c) = j.clinical(t, kin.sequence) {
+                    for (col, v) in cols.iter_mut().zip(c) {
+                        col[t] = v * deg;
+                    }
+                }
+            }
+            for (name, col) in j.clinical_columns().into_iter().zip(cols) {
+                d.set_item(name, PyArray1::from_vec(py, col))?;
             }
         }
         Ok(d)
