@@ -49,7 +49,7 @@ def test_the_readme_example_prints_what_the_command_line_finds(cli, qualisys, tm
     assert [r[0] for r in ours] == list(cli_rows)
     for r in ours:
         c = cli_rows[r[0]]
-        assert (r[1], r[2], r[4], r[7]) == (c[1], c[2], c[4], c[7]), (r, c)
+        assert (r[1], r[2], r[4], r[7]) == (c[1], c[2], c[4], c[8]), (r, c)
     # And it wrote the output folder, report included.
     assert (tmp_path / "out" / "report.html").is_file()
     assert (tmp_path / "out" / "poses.csv").read_bytes() == (
