@@ -151,6 +151,10 @@ def fit(
     grf_setup: Optional[_Path] = None,
     plates: Optional[Mapping[int, str]] = None,
     moments_in: Literal["proximal", "distal", "jcs", "lab"] = "proximal",
+    solver: Literal["per-segment", "global"] = "per-segment",
+    compare_solvers: bool = False,
+    max_iterations: Optional[int] = None,
+    marker_positions: Literal["trial", "static"] = "trial",
 ) -> Fit:
     """Fit ``model`` to ``trial`` as ``linkfit fit`` does (the GIL released while it runs)."""
 

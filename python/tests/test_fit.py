@@ -1,6 +1,7 @@
 """linkfit.fit and linkfit.Fit against the files and the text of `linkfit fit`."""
 
 import math
+from pathlib import Path
 import threading
 
 import numpy as np
@@ -206,3 +207,27 @@ def test_fits_release_the_gil():
         done.wait(0.001)
     th.join()
     assert len(ticks) > 20
+
+
+def test_the_global_solver_equals_the_command_lines(cli, qualisys, tmp_path):
+    ref = tmp_path / "cli"
+    _, text, _ = cli("fit", qualisys, "--model", "paper-right-leg", "--solver", "global",
+                     "--compare-solvers", "--max-iterations", "30", "--out", ref)
+    f = linkfit.fit(qualisys, solver="global", compare_solvers=True, max_iterations=30)
+    assert f.summary == load_json(ref / "summary.json")
+    assert f.summary["solver"] and "compared_solver" in f.summary
+    labels, _, mm = read_trc(ref / "joint_centres.trc")
+    for k, name in enumerate(labels):
+        r = mm[:, k] * 1e-3
+        assert np.nanmax(np.abs(f.joint_centres[name] - r) - 5e-12 * np.abs(r)) <= 1e-16
+    assert "global solver:" in f.text() and f.text().split("global solver:")[1].split("\n")[0] \
+        in text
+    out = tmp_path / "py"
+    names = {Path(p).name for p in f.write(out)}
+    assert "residuals.csv" in names
+    for n in names:
+        assert (out / n).read_bytes() == (ref / n).read_bytes() or n == "summary.json", n
+    with pytest.raises(ValueError, match="per-segment, global"):
+        linkfit.fit(qualisys, solver="globl")
+    with pytest.raises(ValueError, match="at least 1"):
+        linkfit.fit(qualisys, solver="global", max_iterations=0)

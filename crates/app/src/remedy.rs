@@ -68,6 +68,7 @@ pub fn for_pipeline(e: &PipelineError) -> Option<Remedy> {
         PipelineError::Anatomy(e) => anatomy(e),
         PipelineError::Calibration(e) => calibration(e),
         PipelineError::Dynamics(e) => dynamics(e),
+        PipelineError::StaticMarkersWithoutStatic => Some(Remedy::Static),
         _ => None,
     }
 }

@@ -15,5 +15,8 @@ pub mod request;
 pub mod trial;
 
 pub use model::Model;
-pub use request::{AngleSequence, DynamicsRequest, FitRequest, MomentFrame, PlateAssignment};
+pub use request::{
+    AngleSequence, DynamicsRequest, FitRequest, MarkerSource, MomentFrame, PlateAssignment,
+    SolverChoice,
+};
 pub use trial::{Markers, Trial};

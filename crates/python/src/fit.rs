@@ -16,7 +16,8 @@ use pyo3::types::{PyDict, PyList};
 
 use linkfit_app::batch::{self, BatchOptions};
 use linkfit_app::pipeline::{
-    self, AngleSequence, DynamicsRequest, FitRequest, FittedTrial, MomentFrame, PlateAssignment,
+    self, AngleSequence, DynamicsRequest, FitRequest, FittedTrial, MarkerSource, MomentFrame,
+    PlateAssignment, SolverChoice,
 };
 use linkfit_core::estimate::{EulerAngles, FrameChoice, SegmentFrames, Sequence};
 use linkfit_data::model::labels::LabelMap;
@@ -58,6 +59,10 @@ const KEYWORDS: &[&str] = &[
     "grf_setup",
     "plates",
     "moments_in",
+    "solver",
+    "compare_solvers",
+    "max_iterations",
+    "marker_positions",
 ];
 
 fn choice<'a>(key: &str, value: &Bound<'_, PyAny>, allowed: &[&'a str]) -> PyResult<&'a str> {
@@ -191,6 +196,28 @@ impl Options {
                                 _ => MomentFrame::Lab,
                             };
                         dyn_keys.push(key.clone());
+                    }
+                    "solver" => {
+                        req.solver = match choice(&key, &v, &["per-segment", "global"])? {
+                            "global" => SolverChoice::Global,
+                            _ => SolverChoice::PerSegment,
+                        }
+                    }
+                    "compare_solvers" => req.compare_solvers = v.extract()?,
+                    "max_iterations" => {
+                        let n: u32 = v.extract()?;
+                        if n == 0 {
+                            return Err(PyValueError::new_err(
+                                "max_iterations must be at least 1 (Levenberg-Marquardt steps per frame)",
+                            ));
+                        }
+                        req.max_iterations = Some(n);
+                    }
+                    "marker_positions" => {
+                        req.marker_positions = match choice(&key, &v, &["trial", "static"])? {
+                            "static" => MarkerSource::Static,
+                            _ => MarkerSource::Trial,
+                        }
                     }
                     _ => unreachable!("every keyword of KEYWORDS is handled"),
                 }
@@ -705,6 +732,9 @@ impl PyFit {
             linkfit_app::remedy::for_warning(w).map(errors::keyword)
         };
         let mut s = linkfit_products::output::summary_text_noting(&f.fit, &keyword);
+        if let Some(g) = &f.global {
+            s.push_str(&linkfit_products::output::global_text(&f.fit, g));
+        }
         s.push_str(&linkfit_products::output::conditioning_text(
             &f.conditioning,
             &f.model,

@@ -55,7 +55,9 @@ fn read(py: Python<'_>, path: PathBuf) -> PyResult<PyTrial> {
 /// `map` (a label map file), `angles` ('xyz' | 'isb'), `tentative` (bool), `fill_gaps`
 /// (frames), `lowpass` (Hz), `cluster_tolerance_mm`, `dynamics` (bool) with `mass` (kg),
 /// `grf`, `grf_setup`, `plates` ({plate: side}), `moments_in` ('proximal' | 'distal' | 'jcs' |
-/// 'lab'). The GIL is released while it runs.
+/// 'lab'); the global solver: `solver` ('per-segment' | 'global'), `compare_solvers` (bool),
+/// `max_iterations` (per frame), `marker_positions` ('trial' | 'static'). The GIL is released
+/// while it runs.
 #[pyfunction(name = "fit")]
 #[pyo3(signature = (trial, model = "paper-right-leg", **options))]
 fn fit_trial(

@@ -27,6 +27,7 @@
 //! parent = "pelvis"
 //! child = "thigh"
 //! prior = "mid(LE, ME)"                          # optional anatomical estimate of the centre
+//! type = "spherical"                             # or "hinge", "universal" (global solver)
 //! ```
 //!
 //! - **Segments** form a tree: every segment but one (the root) names its `parent`. Markers are the
@@ -80,6 +81,16 @@
 //!   sacrum marker, fixes the pelvis's anterior direction and Harrington's pelvic depth): the hip centre by regression
 //!   (`linkfit_core::estimate::regression`), reported with its distance to Step 2's. With
 //!   `centre = "regression"` (default `"fit"`) anatomical frames use it for `joint(NAME)`.
+//! - **Joint `type`** (optional, for the global solver, `linkfit_core::solver`; Steps 1–2 treat
+//!   every joint as spherical): `"spherical"` (the default: three rotations), `"hinge"` (one
+//!   rotation, about `axis`, fixed in both segments) or `"universal"` (two: about `axis`, fixed
+//!   in the parent, then about `second_axis`, fixed in the child). An axis is `"functional"`
+//!   (the default: calibrated from the trial, the axis about which the per-segment chain's child
+//!   turned) or `{ from = P, to = Q }`, two points (markers, landmarks, `mid(...)`) of the
+//!   joint's segments, e.g. `axis = { from = "ME", to = "LE" }` for a knee. `axis` on a
+//!   spherical joint, or `second_axis` on a hinge, is an error.
+//! - **Segment `weights`** (optional): `{ "R.ASIS" = 10, ... }`, the global solver's weight of
+//!   each named marker of the segment (positive; 1 for the others; only ratios matter).
 //! - **`inertia`** (optional): the segment's inertial parameters for inverse dynamics, from a
 //!   table (de Leva 1996 male or female, Dempster/Winter) between two points of the segment, or
 //!   explicit (mass, centre of mass, inertia tensor in the anatomical frame); see
@@ -97,8 +108,8 @@ use serde::Deserialize;
 use toml::Spanned;
 
 use super::{
-    builtin, check, AxisDef, FrameMethod, JointKind, Model, ModelError, Point, RegressionMethod,
-    Side,
+    builtin, check, AxisDef, AxisSource, FrameMethod, JointKind, JointType, Model, ModelError,
+    Point, RegressionMethod, Side,
 };
 
 /// A model file as written, before any check. Spans locate errors.
@@ -127,6 +138,7 @@ pub(crate) struct SegmentFile {
     #[serde(default)]
     pub anatomical: Option<Spanned<AnatomicalFile>>,
     #[serde(default)]
+    pub weights: Option<Spanned<toml::value::Table>>,
     pub inertia: Option<Spanned<super::inertia::InertiaFile>>,
 }
 
@@ -170,6 +182,10 @@ pub(crate) struct JointFile {
     pub side: Option<Spanned<String>>,
     pub regression: Option<Spanned<RegressionFile>>,
     pub centre: Option<Spanned<String>>,
+    #[serde(rename = "type")]
+    pub joint_type: Option<Spanned<String>>,
+    pub axis: Option<Spanned<toml::Value>>,
+    pub second_axis: Option<Spanned<toml::Value>>,
 }
 
 /// Loads a model: `name_or_path` is a built-in model's name (see [`builtin::names`]) or the path
@@ -370,6 +386,16 @@ impl Model {
                     quoted_list(s.landmarks.iter().map(|m| m.as_str()))
                 ));
             }
+            let weighted: Vec<String> = s
+                .markers
+                .iter()
+                .zip(&s.weights)
+                .filter(|(_, w)| **w != 1.0)
+                .map(|(m, w)| format!("{} = {w:?}", quote(m)))
+                .collect();
+            if !weighted.is_empty() {
+                out.push_str(&format!("weights = {{ {} }}\n", weighted.join(", ")));
+            }
             if let Some(a) = &s.anatomical {
                 let axis = |d: &AxisDef| {
                     format!(
@@ -425,6 +451,26 @@ impl Model {
                 ));
                 if r.use_for_frames {
                     out.push_str("centre = \"regression\"\n");
+                }
+            }
+            let axis = |a: &AxisSource| match a {
+                AxisSource::Functional => quote("functional"),
+                AxisSource::Points { from, to } => format!(
+                    "{{ from = {}, to = {} }}",
+                    quote(&from.to_string()),
+                    quote(&to.to_string())
+                ),
+            };
+            match &j.joint_type {
+                JointType::Spherical => {}
+                JointType::Hinge { axis: a } => {
+                    out.push_str("type = \"hinge\"\n");
+                    out.push_str(&format!("axis = {}\n", axis(a)));
+                }
+                JointType::Universal { first, second } => {
+                    out.push_str("type = \"universal\"\n");
+                    out.push_str(&format!("axis = {}\n", axis(first)));
+                    out.push_str(&format!("second_axis = {}\n", axis(second)));
                 }
             }
         }

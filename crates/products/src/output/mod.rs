@@ -1,5 +1,6 @@
 //! The output folder of a fit: `summary.json`, `poses.csv`, `angles.csv`,
-//! `joint_centres.trc`, `vmarkers.trc`, `dynamics.csv` (with inverse dynamics), and the human
+//! `joint_centres.trc`, `vmarkers.trc`, `residuals.csv` (the global solver's), `dynamics.csv`
+//! (with inverse dynamics), and the human
 //! summary printed by `linkfit fit`.
 //!
 //! Every file is written atomically ([`linkfit_io::atomic::write_atomic`]: a temporary file
@@ -18,6 +19,7 @@
 
 pub mod conditioning;
 pub mod dynamics;
+mod global;
 mod kinematics;
 mod summary;
 mod tables;
@@ -27,11 +29,13 @@ use std::path::{Path, PathBuf};
 
 use linkfit_core::condition::ConditionReport;
 use linkfit_core::estimate::{Fit, Kinematics, SegmentFrames};
+use linkfit_core::solver::GlobalReport;
 use linkfit_data::model::Model;
-use linkfit_data::FitRequest;
+use linkfit_data::{FitRequest, SolverChoice};
 use linkfit_io::{Error, ErrorKind};
 
 pub use conditioning::{add_conditioning, conditioning_json, conditioning_text};
+pub use global::{compared_json, global_text, residuals_csv, solver_json};
 pub use kinematics::{fit_with_kinematic_poses, kinematics_angles_csv, step3_json};
 pub use summary::{read_input, record_input, summary_json};
 pub use tables::{
@@ -53,6 +57,8 @@ pub mod names {
     pub const JOINT_CENTRES: &str = "joint_centres.trc";
     /// V-marker trajectories ([`super::write_vmarkers_trc`]).
     pub const VMARKERS: &str = "vmarkers.trc";
+    /// The global solver's residuals per frame and marker ([`super::residuals_csv`]).
+    pub const RESIDUALS: &str = "residuals.csv";
     /// The HTML report ([`crate::report`]).
     pub const REPORT: &str = "report.html";
     /// The OpenSim export ([`crate::export::mot`]).
@@ -66,12 +72,13 @@ pub mod names {
     /// The OpenSim inverse-dynamics export ([`crate::export::sto`]).
     pub const STO: &str = "inverse_dynamics.sto";
     /// Every file above: those of the fit, the report and the exports.
-    pub const ALL: [&str; 11] = [
+    pub const ALL: [&str; 12] = [
         SUMMARY,
         POSES,
         ANGLES,
         JOINT_CENTRES,
         VMARKERS,
+        RESIDUALS,
         REPORT,
         MOT,
         C3D,
@@ -100,6 +107,13 @@ pub struct Extras<'a> {
     /// What the reader said about the trial file (see [`linkfit_io::Recording::warnings`]):
     /// listed first under `warnings` in `summary.json`.
     pub read_warnings: &'a [String],
+    /// The solver that made the fit (`summary.json`: `solver`, [`solver_json`]) and the global
+    /// solver's report when it ran: with the global solver, `residuals.csv`
+    /// ([`residuals_csv`]).
+    pub solver: Option<(SolverChoice, Option<&'a GlobalReport>)>,
+    /// The other solver's fit (`--compare-solvers`): `summary.json` gets `compared_solver`
+    /// ([`compared_json`]).
+    pub compared: Option<(SolverChoice, &'a Fit)>,
 }
 
 /// Writes the output folder of `fit` into `dir` (created if needed) and returns the paths
@@ -167,6 +181,11 @@ pub fn output_summary_json(
                 list.splice(0..0, read);
             }
         }
+        let (solver, global) = extras.solver.unwrap_or((SolverChoice::PerSegment, None));
+        obj.insert("solver".into(), solver_json(fit, solver, global));
+        if let Some((other, of)) = extras.compared {
+            obj.insert("compared_solver".into(), compared_json(of, other, global));
+        }
         if let Some(input) = extras.input {
             obj.insert("input".into(), serde_json::to_value(input)?);
         }
@@ -185,6 +204,11 @@ pub fn write_output(dir: &Path, fit: &Fit, extras: Extras<'_>) -> Result<Vec<Pat
     let angles = dir.join(names::ANGLES);
     let centres = dir.join(names::JOINT_CENTRES);
     let vmarkers = (!fit.vmarkers.is_empty()).then(|| dir.join(names::VMARKERS));
+    let (solver, global) = extras.solver.unwrap_or((SolverChoice::PerSegment, None));
+    let residuals = match (solver, global) {
+        (SolverChoice::Global, Some(g)) => Some((dir.join(names::RESIDUALS), g)),
+        _ => None,
+    };
     let write_summary = || -> Result<(), Error> {
         let json = output_summary_json(fit, &extras)
             .map_err(|e| Error::new(&summary, ErrorKind::Unwritable(e.to_string())))?;
@@ -219,6 +243,10 @@ pub fn write_output(dir: &Path, fit: &Fit, extras: Extras<'_>) -> Result<Vec<Pat
         Some(p) => write_vmarkers_trc(p, fit),
         None => Ok(()),
     };
+    let write_residuals = || match &residuals {
+        Some((p, g)) => linkfit_io::atomic::write_atomic(p, |w| residuals_csv(fit, g, w)),
+        None => Ok(()),
+    };
     let dynamics_csv = extras.dynamics.map(|_| dir.join(names::DYNAMICS));
     let write_dynamics = || match (&dynamics_csv, extras.dynamics) {
         (Some(p), Some((_, d))) => {
@@ -227,18 +255,31 @@ pub fn write_output(dir: &Path, fit: &Fit, extras: Extras<'_>) -> Result<Vec<Pat
         _ => Ok(()),
     };
     // The largest files first, so that the pool's threads finish together.
-    let (((r_vmarkers, r_dynamics), r_poses), ((r_angles, r_centres), r_summary)) = rayon::join(
-        || rayon::join(|| rayon::join(write_vmarkers, write_dynamics), write_poses),
-        || rayon::join(|| rayon::join(write_angles, write_centres), write_summary),
-    );
+    let ((((r_vmarkers, r_dynamics), r_residuals), r_poses), ((r_angles, r_centres), r_summary)) =
+        rayon::join(
+            || {
+                rayon::join(
+                    || {
+                        rayon::join(
+                            || rayon::join(write_vmarkers, write_dynamics),
+                            write_residuals,
+                        )
+                    },
+                    write_poses,
+                )
+            },
+            || rayon::join(|| rayon::join(write_angles, write_centres), write_summary),
+        );
     r_summary?;
     r_poses?;
     r_angles?;
     r_centres?;
     r_vmarkers?;
     r_dynamics?;
+    r_residuals?;
     let mut written = vec![summary, poses, angles, centres];
     written.extend(vmarkers);
     written.extend(dynamics_csv);
+    written.extend(residuals.map(|(p, _)| p));
     Ok(written)
 }

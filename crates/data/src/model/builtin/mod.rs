@@ -52,7 +52,7 @@ pub fn paper_right_leg() -> Model {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::{FrameMethod, Joint, Point, Segment, Side};
+    use crate::model::{FrameMethod, Joint, JointType, Point, Segment, Side};
 
     #[test]
     fn every_builtin_loads_checks_and_round_trips() {
@@ -91,6 +91,7 @@ mod tests {
                     ]),
                     landmarks: vec![],
                     anatomical: None,
+                    weights: vec![1.0; 4],
                     inertia: None,
                 },
                 Segment {
@@ -100,6 +101,7 @@ mod tests {
                     frame: FrameMethod::Triad([m("GT"), m("LE"), m("ME")]),
                     landmarks: vec![],
                     anatomical: None,
+                    weights: vec![1.0; 3],
                     inertia: None,
                 },
                 Segment {
@@ -109,6 +111,7 @@ mod tests {
                     frame: FrameMethod::Triad([m("TT"), m("LM"), m("MM")]),
                     landmarks: vec![],
                     anatomical: None,
+                    weights: vec![1.0; 4],
                     inertia: None,
                 },
                 Segment {
@@ -118,6 +121,7 @@ mod tests {
                     frame: FrameMethod::Triad([m("CT"), m("MTP2"), m("MTP5")]),
                     landmarks: vec![],
                     anatomical: None,
+                    weights: vec![1.0; 3],
                     inertia: None,
                 },
             ],
@@ -130,6 +134,7 @@ mod tests {
                     kind: None,
                     side: Side::Right,
                     regression: None,
+                    joint_type: JointType::Spherical,
                 },
                 Joint {
                     name: "knee".into(),
@@ -139,6 +144,7 @@ mod tests {
                     kind: None,
                     side: Side::Right,
                     regression: None,
+                    joint_type: JointType::Spherical,
                 },
                 Joint {
                     name: "ankle".into(),
@@ -148,6 +154,7 @@ mod tests {
                     kind: None,
                     side: Side::Right,
                     regression: None,
+                    joint_type: JointType::Spherical,
                 },
             ],
         }
