@@ -3,7 +3,7 @@
 //! The marker positions are one `(frames, markers, 3)` float64 array in metres (global, lab
 //! frame), NaN for a missing sample: the layout of [`linkfit_data::Markers`] (frame-major,
 //! `[x, y, z]` per marker), so the reader's buffer becomes the NumPy array without a copy, and
-//! an array given to [`PyTrial::from_arrays`] that is already C-contiguous float64 is kept as
+//! an array given to `Trial.from_arrays` that is already C-contiguous float64 is kept as
 //! it is (also without a copy). A fit copies the array once into the trial it conditions and
 //! fits (the fit fills gaps and filters in place; the caller's array is never written).
 
