@@ -203,3 +203,43 @@ def test_no_input_crashes_the_interpreter(tmp_path):
     # The ones that must fail, fail with linkfit's or Python's own exception types.
     for expr in HOSTILE[3:6] + HOSTILE[10:12] + HOSTILE[13:17] + HOSTILE[19:20]:
         assert outcome[expr][0] != "ok", (expr, outcome[expr])
+
+
+def test_random_arrays_never_crash_the_interpreter(tmp_path):
+    # 300 random trials (shapes, the model's labels in random order and subsets, NaN and
+    # infinite samples, scales from 1e-300 to 1e300, random options), fitted in a child
+    # interpreter: each ends with a fit or an exception, never a crash or a Rust panic.
+    script = textwrap.dedent(
+        """
+        import numpy as np, linkfit
+        rng = np.random.default_rng(17)
+        sim, _ = linkfit.simulate(frames=60)
+        names = sim.labels
+        panics = 0
+        for i in range(300):
+            f = int(rng.integers(0, 60))
+            pick = rng.permutation(len(names))[: int(rng.integers(0, len(names) + 1))]
+            labels = [names[k] for k in pick]
+            scale = 10.0 ** rng.uniform(-300, 300) if rng.random() < 0.2 else 1.0
+            base = sim.points[:f][:, pick] if rng.random() < 0.5 else rng.normal(size=(f, len(pick), 3))
+            p = np.ascontiguousarray(base * scale)
+            mask = rng.random(p.shape) < rng.random() * 0.3
+            p[mask] = rng.choice([np.nan, np.inf, -np.inf])
+            opts = {}
+            if rng.random() < 0.3: opts["frames"] = "cluster"
+            if rng.random() < 0.3: opts["fill_gaps"] = int(rng.integers(0, 20))
+            if rng.random() < 0.2: opts["lowpass"] = float(rng.uniform(0.1, 200))
+            if rng.random() < 0.2: opts["solver"] = "global"
+            try:
+                t = linkfit.Trial.from_arrays(p, labels, float(rng.choice([1e-6, 100.0, 300.0, 1e9])))
+                fit = linkfit.fit(t, **opts)
+                fit.joint_centres, fit.poses, fit.angles, fit.summary
+            except Exception as e:
+                panics += type(e).__name__ == "PanicException"
+        print("done", panics)
+        """
+    )
+    r = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                       timeout=900, cwd=tmp_path)
+    assert r.returncode == 0, f"the interpreter died ({r.returncode}):\n{r.stdout}\n{r.stderr[-3000:]}"
+    assert r.stdout.split() == ["done", "0"], r.stdout + r.stderr[-3000:]
