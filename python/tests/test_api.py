@@ -55,6 +55,14 @@ def test_a_fit_in_memory_writes_the_same_tables(cli, qualisys, tmp_path):
         b = (ref / name).read_text().splitlines()
         # The TRC header names the file it was made from; the data are the same.
         assert a[1:] == b[1:] if name.endswith(".trc") else a == b, name
+    # No file to redo it from is recorded (the points in memory may differ from any file's).
+    assert load_json(out / "summary.json")["input"]["trial"] == ""
+    # A trial read from a file: its folder is still refused as an output folder.
+    t2 = linkfit.Trial.from_arrays(t.points, t.labels, t.rate, source=str(qualisys))
+    with pytest.raises(linkfit.OutputError, match="contains the input"):
+        linkfit.fit(t2).write(qualisys.parent, force=True)
+    with pytest.raises(linkfit.OutputError, match="contains the input"):
+        linkfit.fit(t).write(qualisys.parent, force=True)
 
 
 def test_skin_is_the_command_lines_skin_json(cli, qualisys, tmp_path):

@@ -129,9 +129,9 @@ impl Options {
                     "static" => {
                         static_trial = Some(match v.cast::<PyTrial>() {
                             Ok(t) => {
-                                let t = t.get();
-                                req.static_trial = Some(t.source_path().to_string());
-                                StaticTrial::Trial(t.to_trial(py)?)
+                                // In memory: no file to record (see `run`).
+                                req.static_trial = Some(String::new());
+                                StaticTrial::Trial(t.get().to_trial(py)?)
                             }
                             Err(_) => {
                                 let p = path_text(&key, &v)?;
@@ -314,8 +314,10 @@ pub fn run(input: Input, opts: &Options) -> Result<FittedTrial, Failure> {
             c3d,
             warnings,
         } => {
+            // A trial in memory has no file to redo the fit from (its points may differ from
+            // the file it was read from): the recorded request names none.
             let req = FitRequest {
-                trial: trial.source.clone(),
+                trial: String::new(),
                 ..opts.request.clone()
             };
             let model = linkfit_data::model::load(&req.model).map_err(Failure::Model)?;
@@ -829,6 +831,10 @@ impl PyFit {
             }
             if let Some(d) = &req.dynamics {
                 inputs.extend(d.grf.iter().chain(&d.grf_setup).map(PathBuf::from));
+            }
+            // A trial in memory read from a file: that file is still never written over.
+            if !f.trial.source.is_empty() && Path::new(&f.trial.source).is_file() {
+                inputs.push(PathBuf::from(&f.trial.source));
             }
             batch::prepare_output(&out_dir, &inputs, force).map_err(WriteFailure::Batch)?;
             let mut written = pipeline::write_outputs(&out_dir, &f).map_err(WriteFailure::Io)?;

@@ -90,11 +90,6 @@ impl PyTrial {
             ..(*self.meta).clone()
         })
     }
-
-    /// Where the trial came from (a file, or empty).
-    pub fn source_path(&self) -> &str {
-        &self.meta.source
-    }
 }
 
 fn value_error(e: MarkersError) -> PyErr {
