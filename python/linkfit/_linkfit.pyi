@@ -96,6 +96,9 @@ class Fit:
     def notes(self) -> List[str]:
         """What the pipeline reports beside the fit, one line each."""
     @property
+    def renamed_labels(self) -> List[Tuple[str, str]]:
+        """``(file label, model name)`` pairs that the fit renamed."""
+    @property
     def frames(self) -> int:
         """Number of frames."""
     @property

@@ -67,8 +67,8 @@ def test_a_fit_in_memory_writes_the_same_tables(cli, qualisys, tmp_path):
 
 def test_skin_is_the_command_lines_skin_json(cli, qualisys, tmp_path):
     out = tmp_path / "skin"
-    cli("skin", qualisys, "--model", "paper-right-leg", "--segment", "thigh", "--amplitude",
-        "0.005", "--out", out)
+    cli("skin", qualisys, "--model", "paper-right-leg", "--segment", "thigh", "--amplitude-mm",
+        "5", "--out", out)
     s = linkfit.skin(qualisys, "paper-right-leg", "thigh", amplitude=0.005)
     ref = load_json(out / "skin.json")
     series, time = s.pop("series"), s.pop("time")

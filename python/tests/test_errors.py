@@ -13,6 +13,10 @@ from conftest import ROOT
 
 # The command line's flag in parentheses, and the keyword of linkfit.fit that does the same.
 FLAG_TO_KEYWORD = {
+    "(--map FILE; `linkfit inspect TRIAL` lists the trial's labels,": (
+        "(map=PATH; linkfit.read(TRIAL).labels lists the trial's labels,"
+    ),
+    "(`linkfit models` lists the built-ins)": "(linkfit.models() lists the built-ins)",
     "(--map FILE)": "(map=PATH)",
     "(--static TRIAL)": "(static=TRIAL)",
     "(--frames cluster)": '(frames="cluster")',
@@ -80,7 +84,7 @@ def test_labels_that_do_not_match_the_model(cli, data_dir, tmp_path):
     if not trial.is_file():
         trial = next(p for p in sorted(data_dir.rglob("*.c3d")) if "PiG" in str(p))
     msg = cli_error(cli, "fit", trial, "--model", "paper-right-leg", "--out", tmp_path / "o")
-    assert "(map=PATH)" in msg
+    assert "(map=PATH; linkfit.read(TRIAL).labels" in msg
     with pytest.raises(linkfit.ModelError) as e:
         linkfit.fit(trial)
     assert str(e.value) == msg

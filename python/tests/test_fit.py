@@ -57,6 +57,7 @@ def test_vmarker_statistics_equal_the_command_lines(cli, cli_qualisys, qualisys)
     _, text, _ = cli("fit", qualisys, "--model", "paper-right-leg", "--out",
                      cli_qualisys.parent / "again")
     assert f.text() in text.replace("(--frames cluster)", '(frames="cluster")')
+    assert text.startswith("renamed labels: " + ", ".join(f"{a} → {b}" for a, b in f.renamed_labels))
     rows = {l.split()[0]: l.split() for l in text.splitlines() if "±" in l and l.split()[0] != "all"}
     for label, s in f.summary["vmarkers"].items():
         r = rows[label]

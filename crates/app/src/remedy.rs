@@ -10,12 +10,20 @@ use crate::pipeline::{PipelineError, ReportError, NOTE_DYNAMICS_UNFILTERED};
 use linkfit_core::dynamics::{DynamicsError, PlateError};
 use linkfit_core::estimate::{AnatomyError, CalibrationError, FitError, Warning};
 use linkfit_core::skin::SkinError;
+use linkfit_data::model::{FileRole, ModelError};
 
 /// The option of a fit that helps with an error or a warning.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Remedy {
     /// A label map renaming the file's labels to the model's.
     Map,
+    /// A label map, with where to see the trial's labels and find label maps (the model's
+    /// markers are absent from the trial).
+    MapOrLabels,
+    /// The list of built-in models (the model named cannot be loaded).
+    Models,
+    /// Where to see the trial's labels and find label maps (the label map cannot be read).
+    Labels,
     /// A static trial in which the missing landmarks are calibrated.
     Static,
     /// The cluster method for the tentative frames.
@@ -68,6 +76,7 @@ pub fn for_pipeline(e: &PipelineError) -> Option<Remedy> {
         PipelineError::Anatomy(e) => anatomy(e),
         PipelineError::Calibration(e) => calibration(e),
         PipelineError::Dynamics(e) => dynamics(e),
+        PipelineError::Model(e) => model(e),
         PipelineError::StaticMarkersWithoutStatic => Some(Remedy::Static),
         _ => None,
     }
@@ -107,12 +116,31 @@ fn of(e: &(dyn Error + 'static)) -> Option<Remedy> {
     if let Some(e) = e.downcast_ref::<PlateError>() {
         return plate(e);
     }
+    if let Some(e) = e.downcast_ref::<ModelError>() {
+        return model(e);
+    }
     None
+}
+
+/// The remedy for a model or label map that cannot be loaded.
+pub fn model(e: &ModelError) -> Option<Remedy> {
+    match e {
+        ModelError::UnknownModel(..)
+        | ModelError::Read {
+            role: FileRole::Model,
+            ..
+        } => Some(Remedy::Models),
+        ModelError::Read {
+            role: FileRole::LabelMap,
+            ..
+        } => Some(Remedy::Labels),
+        _ => None,
+    }
 }
 
 fn fit(e: &FitError) -> Option<Remedy> {
     match e {
-        FitError::MarkersAbsent { .. } => Some(Remedy::Map),
+        FitError::MarkersAbsent { .. } => Some(Remedy::MapOrLabels),
         _ => None,
     }
 }
@@ -168,6 +196,23 @@ fn plate(e: &PlateError) -> Option<Remedy> {
         }
         _ => None,
     }
+}
+
+/// The text of an error's chain (`causes`, outermost first), joined by `": "`, each cause
+/// once: a cause whose text an earlier one already shows is not repeated (as an OS error inside
+/// a file error).
+pub fn chain_text(causes: impl IntoIterator<Item = String>) -> String {
+    let mut out = String::new();
+    for t in causes {
+        if out.contains(&t) {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(": ");
+        }
+        out.push_str(&t);
+    }
+    out
 }
 
 /// `message`, with the spelling of the remedy in parentheses.

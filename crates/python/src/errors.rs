@@ -19,6 +19,9 @@ use linkfit_app::remedy::{self, Remedy};
 pub fn keyword(r: Remedy) -> String {
     match r {
         Remedy::Map => "map=PATH".into(),
+        Remedy::MapOrLabels => "map=PATH; linkfit.read(TRIAL).labels lists the trial's labels, examples/maps/ holds label maps for common marker sets".into(),
+        Remedy::Models => "linkfit.models() lists the built-ins".into(),
+        Remedy::Labels => "linkfit.read(TRIAL).labels lists the trial's labels; examples/maps/ holds label maps for common marker sets".into(),
         Remedy::Static => "static=TRIAL".into(),
         Remedy::FramesCluster => "frames=\"cluster\"".into(),
         Remedy::ClusterTolerance => "cluster_tolerance_mm=MM".into(),
@@ -63,16 +66,16 @@ impl Kind {
     }
 }
 
-/// The message `linkfit` prints for `e`: the error and its causes, joined by `": "`.
+/// The message `linkfit` prints for `e`: the error and its causes, joined by `": "`, each
+/// once ([`remedy::chain_text`]).
 pub fn message(e: &(dyn std::error::Error + 'static)) -> String {
-    let mut s = e.to_string();
-    let mut cause = e.source();
+    let mut causes = Vec::new();
+    let mut cause = Some(e);
     while let Some(c) = cause {
-        s.push_str(": ");
-        s.push_str(&c.to_string());
+        causes.push(c.to_string());
         cause = c.source();
     }
-    s
+    remedy::chain_text(causes)
 }
 
 /// The exception `kind` with `msg`.
@@ -115,7 +118,7 @@ pub fn pipeline(py: Python<'_>, e: &PipelineError) -> PyErr {
 
 /// The exception of a model that cannot be loaded.
 pub fn model(py: Python<'_>, e: &linkfit_data::model::ModelError) -> PyErr {
-    raise(py, Kind::Model, message(e))
+    raise(py, Kind::Model, advised(e))
 }
 
 /// The exception of an output folder that cannot be used.

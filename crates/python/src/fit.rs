@@ -301,6 +301,12 @@ pub fn run(input: Input, opts: &Options) -> Result<FittedTrial, Failure> {
                     )
                     .map_err(Failure::Pipeline)?;
                     fitted.read_warnings = rec.warnings;
+                    // The trial file's size and digest (the static trial has no file).
+                    let files = FitRequest {
+                        static_trial: None,
+                        ..req.clone()
+                    };
+                    fitted.input_files = pipeline::input_files(&files).map_err(Failure::Io)?;
                     Ok(FittedTrial {
                         fitted,
                         c3d_parameters: rec.c3d,
@@ -687,6 +693,13 @@ impl PyFit {
             .collect()
     }
 
+    /// The labels the fit renamed to the model's marker names (a label map, or the names the
+    /// model recognises without one): a list of `(file label, model name)` pairs.
+    #[getter]
+    fn renamed_labels(&self) -> Vec<(String, String)> {
+        self.fitted().renamed_labels.clone()
+    }
+
     /// Number of frames.
     #[getter]
     fn frames(&self) -> usize {
@@ -725,8 +738,8 @@ impl PyFit {
     }
 
     /// The text `linkfit fit` prints for this fit: joints, segments, v-marker errors (cm),
-    /// warnings (with the keyword that helps, where the command line names its flag) and the
-    /// conditioning.
+    /// warnings (with the keyword that helps, where the command line names its flag), clinical
+    /// angle ranges, the global solver's convergence, the conditioning and the dynamics.
     fn text(&self) -> String {
         let f = self.fitted();
         // The command line names the flag that helps with a warning; here, the keyword.
@@ -734,6 +747,9 @@ impl PyFit {
             linkfit_app::remedy::for_warning(w).map(errors::keyword)
         };
         let mut s = linkfit_products::output::summary_text_noting(&f.fit, &keyword);
+        if let Some(k) = &f.kinematics {
+            s.push_str(&linkfit_products::output::clinical_text(k));
+        }
         if let Some(g) = &f.global {
             s.push_str(&linkfit_products::output::global_text(&f.fit, g));
         }
@@ -741,6 +757,11 @@ impl PyFit {
             &f.conditioning,
             &f.model,
         ));
+        if let Some(d) = &f.dynamics {
+            s.push_str(&linkfit_products::output::dynamics::dynamics_text(
+                &f.model, d, &f.fit,
+            ));
+        }
         s
     }
 

@@ -1,6 +1,6 @@
 //! Which command-line flag to use: the library says which option of a fit helps with an error
-//! or a warning ([`linkfit::remedy`]); the command line spells it as its flag and adds it in
-//! parentheses.
+//! or a warning ([`linkfit::remedy`]); the command line spells it as its flag (or the command
+//! that shows what is needed) and adds it in parentheses.
 
 use linkfit::estimate::Warning;
 use linkfit::pipeline::PipelineError;
@@ -10,6 +10,9 @@ use linkfit::remedy::{self, Remedy};
 fn flag(r: Remedy) -> String {
     match r {
         Remedy::Map => "--map FILE".into(),
+        Remedy::MapOrLabels => "--map FILE; `linkfit inspect TRIAL` lists the trial's labels, examples/maps/ holds label maps for common marker sets".into(),
+        Remedy::Models => "`linkfit models` lists the built-ins".into(),
+        Remedy::Labels => "`linkfit inspect TRIAL` lists the trial's labels; examples/maps/ holds label maps for common marker sets".into(),
         Remedy::Static => "--static TRIAL".into(),
         Remedy::FramesCluster => "--frames cluster".into(),
         Remedy::ClusterTolerance => "--cluster-tolerance-mm MM".into(),
@@ -22,9 +25,26 @@ fn flag(r: Remedy) -> String {
     }
 }
 
+/// The error's text: each cause of its chain once (a cause whose text an earlier one already
+/// shows is not repeated, as an OS error inside a file error).
+pub fn message(e: &anyhow::Error) -> String {
+    remedy::chain_text(e.chain().map(|c| c.to_string()))
+}
+
 /// The flag that helps with `e` (any error in its chain), if one does.
 pub fn for_error(e: &anyhow::Error) -> Option<String> {
-    e.chain().find_map(remedy::for_error).map(flag)
+    e.chain().find_map(|c| {
+        // A folder that is not an output folder: the command that makes one.
+        if let Some(io) = c.downcast_ref::<linkfit::io::Error>() {
+            if matches!(io.kind, linkfit::io::ErrorKind::NotAnOutputFolder) {
+                return Some(format!(
+                    "`linkfit fit TRIAL --model MODEL --out {}`",
+                    io.path.display()
+                ));
+            }
+        }
+        remedy::for_error(c).map(flag)
+    })
 }
 
 /// The flag that helps with a warning, if one does.

@@ -8,7 +8,7 @@
 //! - `paper-lower-body`: both legs (pelvis, thighs, shanks, feet) with side-prefixed Table I
 //!   markers (`r-GT`, `l-LE`...), anatomical frames on every segment, left joints mirrored.
 //!
-//! The paper's models carry the anatomical frames of DESIGN.md's table (Step 3), joint kinds
+//! The paper's models carry the anatomical frames of docs/method.md's table (Step 3), joint kinds
 //! (hip, knee, ankle) and a Harrington hip regression for comparison with Step 2.
 
 use super::{file, Model};
@@ -84,6 +84,7 @@ mod tests {
                     name: "pelvis".into(),
                     parent: None,
                     markers: strings(&["r-ASIS", "l-ASIS", "r-PSIS", "l-PSIS"]),
+                    optional: Vec::new(),
                     frame: FrameMethod::Triad([
                         m("r-ASIS"),
                         m("l-ASIS"),
@@ -98,6 +99,7 @@ mod tests {
                     name: "thigh".into(),
                     parent: Some(0),
                     markers: strings(&["GT", "LE", "ME"]),
+                    optional: Vec::new(),
                     frame: FrameMethod::Triad([m("GT"), m("LE"), m("ME")]),
                     landmarks: vec![],
                     anatomical: None,
@@ -108,6 +110,7 @@ mod tests {
                     name: "shank".into(),
                     parent: Some(1),
                     markers: strings(&["TT", "HF", "LM", "MM"]),
+                    optional: strings(&["HF"]),
                     frame: FrameMethod::Triad([m("TT"), m("LM"), m("MM")]),
                     landmarks: vec![],
                     anatomical: None,
@@ -118,6 +121,7 @@ mod tests {
                     name: "foot".into(),
                     parent: Some(2),
                     markers: strings(&["CT", "MTP2", "MTP5"]),
+                    optional: Vec::new(),
                     frame: FrameMethod::Triad([m("CT"), m("MTP2"), m("MTP5")]),
                     landmarks: vec![],
                     anatomical: None,
