@@ -1,7 +1,7 @@
 //! # linkfit-python — linkfit for Python
 //!
 //! The extension module `linkfit._linkfit` behind the `linkfit` Python package (its Python
-//! side, the Dask helpers and the type stubs are in the repository's `python/` folder; maturin
+//! side, `linkfit.dask` and the type stubs are in the repository's `python/` folder; maturin
 //! builds both from `pyproject.toml`). A thin layer: every function here calls the library
 //! ([`linkfit_app::pipeline`], [`linkfit_app::batch`], [`linkfit_core`]) that the command line
 //! calls, so Python and `linkfit fit` give the same numbers, files and messages.
