@@ -158,6 +158,8 @@ def fit(
     compare_solvers: bool = False,
     max_iterations: Optional[int] = None,
     marker_positions: Literal["trial", "static"] = "trial",
+    events: Literal["auto", "file", "plates", "kinematics", "none"] = "auto",
+    event_threshold: Optional[float] = None,
 ) -> Fit:
     """Fit ``model`` to ``trial`` as ``linkfit fit`` does (the GIL released while it runs)."""
 

@@ -37,7 +37,9 @@ def test_write_makes_the_command_lines_output_folder(cli, qualisys, tmp_path):
         f.write(out)
     again = f.write(out, force=True)
     assert (out / "mine.txt").read_text() == "keep"
-    assert not (out / "report.html").exists() and len(again) == 5
+    extras = {"report.html", "angles.mot", "fit.c3d", "fit.bvh"}
+    assert not (out / "report.html").exists()
+    assert sorted(again) == sorted(p for p in written if Path(p).name not in extras)
     # The output folder may not hold the input.
     with pytest.raises(linkfit.OutputError):
         f.write(qualisys.parent)

@@ -232,3 +232,13 @@ def test_the_global_solver_equals_the_command_lines(cli, qualisys, tmp_path):
         linkfit.fit(qualisys, solver="globl")
     with pytest.raises(ValueError, match="at least 1"):
         linkfit.fit(qualisys, solver="global", max_iterations=0)
+
+
+def test_gait_cycle_options_equal_the_command_lines(cli, qualisys, tmp_path):
+    for events in ("none", "auto"):
+        ref = tmp_path / events
+        cli("fit", qualisys, "--model", "paper-right-leg", "--events", events, "--out", ref)
+        f = linkfit.fit(qualisys, events=events)
+        assert f.summary == load_json(ref / "summary.json"), events
+    with pytest.raises(ValueError, match="auto, file, plates, kinematics, none"):
+        linkfit.fit(qualisys, events="strikes")

@@ -21,8 +21,8 @@ use linkfit_io::{c3d::Parameters, Recording};
 use linkfit_core::solver::{GlobalError, GlobalOptions, MarkerPositions};
 pub use linkfit_core::{ComparedFit, Fitted};
 pub use linkfit_data::{
-    AngleSequence, DynamicsRequest, FitRequest, MarkerSource, MomentFrame, PlateAssignment,
-    SolverChoice,
+    AngleSequence, DynamicsRequest, EventChoice, FitRequest, MarkerSource, MomentFrame,
+    PlateAssignment, SolverChoice,
 };
 
 /// A fitted trial ([`Fitted`], which it dereferences to) with what is particular to its file's
@@ -83,6 +83,9 @@ pub enum PipelineError {
     /// Inverse dynamics.
     #[error(transparent)]
     Dynamics(#[from] linkfit_core::dynamics::DynamicsError),
+    /// Gait cycles asked for (`--events file|plates|kinematics`) that the trial cannot give.
+    #[error("{0}")]
+    Cycles(linkfit_core::cycles::CycleError),
     /// The point rate is not a positive finite number, so the frames have no times.
     #[error(
         "{source_name}: the point rate {rate_hz} Hz is not a positive number, so its frames have \
@@ -419,6 +422,15 @@ pub fn run_trial_with(
         }
         None => None,
     };
+    let cycles = gait_cycles(
+        req,
+        &trial,
+        &model,
+        &fit,
+        kinematics.as_ref(),
+        dynamics.as_ref(),
+        &mut notes,
+    )?;
     Ok(Fitted {
         request: req.clone(),
         trial,
@@ -430,10 +442,56 @@ pub fn run_trial_with(
         conditioning,
         notes,
         dynamics,
+        cycles,
         read_warnings: Vec::new(),
         renamed_labels: relabel.renamed,
         input_files: Vec::new(),
     })
+}
+
+/// The gait cycles of a fitted trial as `req.events` asks ([`linkfit_core::cycles`]): `None`
+/// with `--events none`; with `auto`, `None` and a note when the trial gives no cycle; with
+/// `file`, `plates` or `kinematics`, an error then.
+pub fn gait_cycles(
+    req: &FitRequest,
+    trial: &Trial,
+    model: &Model,
+    fit: &linkfit_core::estimate::Fit,
+    kinematics: Option<&linkfit_core::estimate::Kinematics>,
+    dynamics: Option<&linkfit_core::dynamics::Dynamics>,
+    notes: &mut Vec<String>,
+) -> Result<Option<linkfit_core::cycles::GaitCycles>, PipelineError> {
+    use linkfit_core::cycles::{CycleOptions, GaitInput};
+    if req.events == EventChoice::None {
+        return Ok(None);
+    }
+    let input = GaitInput::from_fit(trial, model, fit, kinematics, dynamics);
+    let ignore_plates = req
+        .dynamics
+        .iter()
+        .flat_map(|d| d.plates.iter())
+        .filter(|a| a.to == "none")
+        .map(|a| a.plate.saturating_sub(1))
+        .collect();
+    let mut opts = CycleOptions {
+        events: req.events,
+        ignore_plates,
+        ..CycleOptions::default()
+    };
+    if let Some(n) = req.event_threshold_n {
+        opts.threshold_n = n;
+    }
+    match linkfit_core::cycles::gait_cycles(trial, &input, &opts) {
+        Ok(c) => Ok(Some(c)),
+        Err(e @ linkfit_core::cycles::CycleError::BadOption { .. }) => {
+            Err(PipelineError::Cycles(e))
+        }
+        Err(e) if req.events == EventChoice::Auto => {
+            notes.push(format!("no gait cycles: {e}"));
+            Ok(None)
+        }
+        Err(e) => Err(PipelineError::Cycles(e)),
+    }
 }
 
 /// What [`write_outputs`] records beside the fit of `f`, with `input` as the recorded request.
@@ -444,6 +502,7 @@ fn extras<'a>(f: &'a Fitted, input: &'a FitRequest) -> linkfit_products::output:
         dynamics: f.dynamics.as_ref().map(|d| (&f.model, d)),
         input: Some(input),
         read_warnings: &f.read_warnings,
+        cycles: f.cycles.as_ref(),
         renamed_labels: &f.renamed_labels,
         input_files: &f.input_files,
         solver: Some((f.request.solver, f.global.as_ref())),

@@ -42,6 +42,10 @@ pub enum Remedy {
     Out,
     /// Replacing the earlier outputs, or another output folder.
     ForceOrOut,
+    /// Another vertical-force threshold for the plates' gait events.
+    EventThreshold,
+    /// Another source of gait events, or none.
+    Events,
 }
 
 /// The remedy for `e` or any error in its chain of sources.
@@ -78,6 +82,10 @@ pub fn for_pipeline(e: &PipelineError) -> Option<Remedy> {
         PipelineError::Dynamics(e) => dynamics(e),
         PipelineError::Model(e) => model(e),
         PipelineError::StaticMarkersWithoutStatic => Some(Remedy::Static),
+        PipelineError::Cycles(linkfit_core::cycles::CycleError::BadOption { .. }) => {
+            Some(Remedy::EventThreshold)
+        }
+        PipelineError::Cycles(_) => Some(Remedy::Events),
         _ => None,
     }
 }

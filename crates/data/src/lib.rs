@@ -17,7 +17,7 @@ pub mod trial;
 
 pub use model::Model;
 pub use request::{
-    AngleSequence, DynamicsRequest, FitRequest, InputFile, MarkerSource, MomentFrame,
+    AngleSequence, DynamicsRequest, EventChoice, FitRequest, InputFile, MarkerSource, MomentFrame,
     PlateAssignment, SolverChoice,
 };
 pub use trial::{Markers, Trial};

@@ -31,6 +31,8 @@ pub fn keyword(r: Remedy) -> String {
         Remedy::PlateNone(p) => format!("plates={{{p}: \"none\"}}"),
         Remedy::Out => "another out_dir".into(),
         Remedy::ForceOrOut => "force=True, or another out_dir".into(),
+        Remedy::EventThreshold => "event_threshold=N".into(),
+        Remedy::Events => "events=\"auto\" detects what it can and makes this a note; events=\"none\" turns gait cycles off".into(),
     }
 }
 

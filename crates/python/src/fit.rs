@@ -21,6 +21,7 @@ use linkfit_app::pipeline::{
 };
 use linkfit_core::estimate::{EulerAngles, FrameChoice, SegmentFrames, Sequence};
 use linkfit_data::model::labels::LabelMap;
+use linkfit_data::EventChoice;
 use linkfit_data::Trial;
 use linkfit_products::export::ExportFormat;
 
@@ -63,6 +64,8 @@ const KEYWORDS: &[&str] = &[
     "compare_solvers",
     "max_iterations",
     "marker_positions",
+    "events",
+    "event_threshold",
 ];
 
 fn choice<'a>(key: &str, value: &Bound<'_, PyAny>, allowed: &[&'a str]) -> PyResult<&'a str> {
@@ -219,6 +222,20 @@ impl Options {
                             _ => MarkerSource::Trial,
                         }
                     }
+                    "events" => {
+                        req.events = match choice(
+                            &key,
+                            &v,
+                            &["auto", "file", "plates", "kinematics", "none"],
+                        )? {
+                            "file" => EventChoice::File,
+                            "plates" => EventChoice::Plates,
+                            "kinematics" => EventChoice::Kinematics,
+                            "none" => EventChoice::None,
+                            _ => EventChoice::Auto,
+                        }
+                    }
+                    "event_threshold" => req.event_threshold_n = Some(v.extract()?),
                     _ => unreachable!("every keyword of KEYWORDS is handled"),
                 }
             }
@@ -922,7 +939,7 @@ pub fn batch_record<'py>(
             map,
             static_trial,
         };
-        Ok(batch::trial_result(&input, &model, &bopts, &output))
+        Ok(batch::trial_result(&input, &model, &bopts, &output).0)
     });
     let r = result.map_err(|e| e.into_py(py))?;
     let text = serde_json::to_string(&r).map_err(|e| PyValueError::new_err(e.to_string()))?;
@@ -959,7 +976,9 @@ pub fn write_batch_summary(
             seconds: get("seconds")?.extract()?,
         });
     }
-    let summary = batch::BatchSummary::new(&model, trials, seconds);
+    // The subjects' pooled gait cycles are the command line's (the records come from the
+    // workers without their cycles): none here.
+    let summary = batch::BatchSummary::new(&model, trials, Vec::new(), seconds);
     py.detach(|| batch::write_summary(&out_dir, &summary))
         .map_err(|e| errors::batch(py, &e))
 }

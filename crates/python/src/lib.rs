@@ -56,8 +56,9 @@ fn read(py: Python<'_>, path: PathBuf) -> PyResult<PyTrial> {
 /// (frames), `lowpass` (Hz), `cluster_tolerance_mm`, `dynamics` (bool) with `mass` (kg),
 /// `grf`, `grf_setup`, `plates` ({plate: side}), `moments_in` ('proximal' | 'distal' | 'jcs' |
 /// 'lab'); the global solver: `solver` ('per-segment' | 'global'), `compare_solvers` (bool),
-/// `max_iterations` (per frame), `marker_positions` ('trial' | 'static'). The GIL is released
-/// while it runs.
+/// `max_iterations` (per frame), `marker_positions` ('trial' | 'static'); gait cycles: `events`
+/// ('auto' | 'file' | 'plates' | 'kinematics' | 'none'), `event_threshold` (N). The GIL is
+/// released while it runs.
 #[pyfunction(name = "fit")]
 #[pyo3(signature = (trial, model = "paper-right-leg", **options))]
 fn fit_trial(

@@ -22,6 +22,8 @@ fn flag(r: Remedy) -> String {
         Remedy::PlateNone(p) => format!("--plate {p}=none"),
         Remedy::Out => "--out".into(),
         Remedy::ForceOrOut => "--force, or another --out".into(),
+        Remedy::EventThreshold => "--event-threshold N".into(),
+        Remedy::Events => "--events auto detects what it can and makes this a note; --events none turns gait cycles off".into(),
     }
 }
 
