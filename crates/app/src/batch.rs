@@ -487,41 +487,74 @@ where
         .par_iter()
         .zip(folders.par_iter())
         .map(|(input, out)| {
-            let t = Instant::now();
-            let (frames, error, cause, cycles) = match fit_one(input, model, opts, out) {
-                Ok((f, c, _)) => (f.n_frames, None, None, c),
-                Err(TrialError::Fit(e)) => (0, Some(e.to_string()), Some(Arc::new(e)), None),
-                Err(e) => (0, Some(e.to_string()), None, None),
-            };
-            let result = TrialResult {
-                input: input.clone(),
-                output: out.clone(),
-                status: if error.is_none() { "ok" } else { "failed" },
-                frames,
-                error,
-                cause,
-                seconds: t.elapsed().as_secs_f64(),
-            };
+            let (result, cycles) = trial_result(input, model, opts, out);
             progress(&result);
             (result, cycles)
         })
         .unzip();
     std::fs::create_dir_all(out_dir).map_err(|e| Error::new(out_dir, ErrorKind::Os(e)))?;
     let subjects = pool_subjects(inputs, &cycles, &folders, out_dir)?;
-    let ok = trials.iter().filter(|t| t.is_ok()).count();
-    let summary = BatchSummary {
-        model: model.name.clone(),
-        ok,
-        failed: trials.len() - ok,
-        seconds: t0.elapsed().as_secs_f64(),
-        trials,
-        subjects,
+    let summary = BatchSummary::new(model, trials, subjects, t0.elapsed().as_secs_f64());
+    write_summary(out_dir, &summary)?;
+    Ok(summary)
+}
+
+/// Fits one trial of a batch into `out` ([`fit_one`]) and says what happened: the entry of
+/// `batch.json` for it, and the trial's gait cycles when it has some (for the subjects' pools).
+/// A failure is the entry's error message, never a panic or a lost batch.
+pub fn trial_result(
+    input: &Path,
+    model: &Model,
+    opts: &BatchOptions,
+    out: &Path,
+) -> (TrialResult, Option<GaitCycles>) {
+    let t = Instant::now();
+    let (frames, error, cause, cycles) = match fit_one(input, model, opts, out) {
+        Ok((f, c, _)) => (f.n_frames, None, None, c),
+        Err(TrialError::Fit(e)) => (0, Some(e.to_string()), Some(Arc::new(e)), None),
+        Err(e) => (0, Some(e.to_string()), None, None),
     };
+    let result = TrialResult {
+        input: input.to_path_buf(),
+        output: out.to_path_buf(),
+        status: if error.is_none() { "ok" } else { "failed" },
+        frames,
+        error,
+        cause,
+        seconds: t.elapsed().as_secs_f64(),
+    };
+    (result, cycles)
+}
+
+impl BatchSummary {
+    /// The summary of `trials` (in input order) fitted with `model` in `seconds` of wall time,
+    /// with the subjects' pooled cycles.
+    pub fn new(
+        model: &Model,
+        trials: Vec<TrialResult>,
+        subjects: Vec<SubjectPool>,
+        seconds: f64,
+    ) -> BatchSummary {
+        let ok = trials.iter().filter(|t| t.is_ok()).count();
+        BatchSummary {
+            model: model.name.clone(),
+            ok,
+            failed: trials.len() - ok,
+            seconds,
+            trials,
+            subjects,
+        }
+    }
+}
+
+/// Writes `out_dir/batch.json` (atomically; the folder is created if needed).
+pub fn write_summary(out_dir: &Path, summary: &BatchSummary) -> Result<(), BatchError> {
+    std::fs::create_dir_all(out_dir).map_err(|e| Error::new(out_dir, ErrorKind::Os(e)))?;
     let path = out_dir.join(SUMMARY_FILE);
-    let json = serde_json::to_vec_pretty(&summary)
+    let json = serde_json::to_vec_pretty(summary)
         .map_err(|e| Error::new(&path, ErrorKind::Unwritable(e.to_string())))?;
     linkfit_io::atomic::write_bytes_atomic(&path, &json)?;
-    Ok(summary)
+    Ok(())
 }
 
 /// The gait cycles of each subject folder pooled, and each pool's report written into
