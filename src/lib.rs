@@ -53,7 +53,7 @@
 //! ```
 
 pub use linkfit_app::{batch, pipeline};
-pub use linkfit_core::{condition, dynamics, estimate, simulate, solver, Fitted};
+pub use linkfit_core::{condition, dynamics, estimate, simulate, solver, subject, Fitted};
 pub use linkfit_data::{loads, model, request, trial};
 pub use linkfit_io as io;
 pub use linkfit_products::{export, inspect, output, report};

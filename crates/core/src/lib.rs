@@ -16,5 +16,6 @@ mod fitted;
 pub mod simulate;
 pub mod skin;
 pub mod solver;
+pub mod subject;
 
 pub use fitted::{ComparedFit, Fitted};

@@ -7,11 +7,12 @@
 //! joints, anatomical frames), loaded from TOML or a built-in, with its structural checks. A
 //! [`FitRequest`] records what decides a fit of one trial.
 //!
-//! This crate does no I/O except reading model and label-map files, and knows no trial format.
+//! This crate does no I/O except reading model and label-map files (and subject files, [`subject`]), and knows no trial format.
 
 pub mod loads;
 pub mod model;
 pub mod request;
+pub mod subject;
 pub mod trial;
 
 pub use model::Model;
@@ -19,4 +20,5 @@ pub use request::{
     AngleSequence, DynamicsRequest, FitRequest, MarkerSource, MomentFrame, PlateAssignment,
     SolverChoice,
 };
+pub use subject::Subject;
 pub use trial::{Markers, Trial};

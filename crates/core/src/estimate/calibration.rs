@@ -401,7 +401,7 @@ impl StaticCalibration {
     }
 
     /// The cluster check: median inter-marker distances against the static shape's.
-    fn check_distances(
+    pub(crate) fn check_distances(
         &self,
         trial: &Trial,
         cal: &SegmentCalibration,

@@ -136,6 +136,28 @@ impl Fit {
 pub fn fit(trial: &Trial, model: &Model, opts: &FitOptions) -> Result<Fit, FitError> {
     let tentative = tentative_frames(trial, model, opts)?;
     let (solutions, joint_warnings) = joint_geometry(trial, model, &tentative, opts)?;
+    Ok(fit_from_geometry(
+        trial,
+        model,
+        tentative,
+        solutions,
+        joint_warnings,
+        opts,
+    ))
+}
+
+/// The rest of the fit once Steps 1 and 2 are done, however they were done (the trial's own
+/// Step 2, or joint vectors from a subject file): the connected chain, segment lengths,
+/// joint-centre trajectories and (unless `opts.vmarkers` is false) v-markers. `solutions` are
+/// in the model's joint order; `joint_warnings` come after the tentative frames' warnings.
+pub fn fit_from_geometry(
+    trial: &Trial,
+    model: &Model,
+    tentative: TentativeFrames,
+    solutions: Vec<JointSolution>,
+    joint_warnings: Vec<Warning>,
+    opts: &FitOptions,
+) -> Fit {
     let chain_joints = ChainJoint::of_model(model, &solutions);
     let TentativeFrames {
         segments: mut links,
@@ -193,7 +215,7 @@ pub fn fit(trial: &Trial, model: &Model, opts: &FitOptions) -> Result<Fit, FitEr
     } else {
         (Vec::new(), Vec::new())
     };
-    Ok(Fit {
+    Fit {
         model: model.name.clone(),
         source: trial.source.clone(),
         n_frames,
@@ -205,7 +227,7 @@ pub fn fit(trial: &Trial, model: &Model, opts: &FitOptions) -> Result<Fit, FitEr
         vmarkers,
         segment_vmarker_stats,
         warnings,
-    })
+    }
 }
 
 /// The global position (m) of marker `label` in frame `t` of `trial`, if present: a helper for

@@ -81,6 +81,14 @@ impl TentativeFrameDef {
         }
     }
 
+    /// The cluster's reference shape, `None` for a triad.
+    pub fn cluster_reference(&self) -> Option<&ClusterReference> {
+        match &self.kind {
+            Kind::Triad(_) => None,
+            Kind::Cluster(r) => Some(r),
+        }
+    }
+
     /// The triad's resolved points, `None` for a cluster.
     pub(crate) fn triad_points(&self) -> Option<&[PointIdx; 3]> {
         match &self.kind {
@@ -194,7 +202,7 @@ pub fn tentative_frames(
     })
 }
 
-fn check_trial(trial: &Trial) -> Result<(), FitError> {
+pub(crate) fn check_trial(trial: &Trial) -> Result<(), FitError> {
     if trial.n_frames() == 0 || trial.markers.n_markers() == 0 {
         return Err(FitError::EmptyTrial {
             source_name: trial.source_name(),
@@ -204,7 +212,7 @@ fn check_trial(trial: &Trial) -> Result<(), FitError> {
 }
 
 /// [`FitError::SegmentNeverEstimated`] when the segment has no frame at all.
-fn check_estimated(
+pub(crate) fn check_estimated(
     trial: &Trial,
     model: &Model,
     segment: usize,

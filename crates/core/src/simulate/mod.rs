@@ -90,6 +90,40 @@ pub struct SimOptions {
     /// Whether [`Truth`] keeps per-frame poses, centres and angles (turn off for very long
     /// trials; the constant geometry is always kept).
     pub truth_per_frame: bool,
+    /// What the subject does (see the module documentation): a walk (the default), standing
+    /// still, a hip star arc, or knee flexion.
+    pub motion: Motion,
+}
+
+/// What the simulated subject does: the trials of a calibration visit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Motion {
+    /// Walking (the gait cycle of the module documentation).
+    #[default]
+    Walk,
+    /// Standing still in the walk's posture at heel strike, upright: a static trial.
+    Static,
+    /// The hip's star arc: standing, the thigh swung out and back along eight directions of
+    /// the sagittal and frontal planes (flexion 30°, extension 20°, ab/adduction 25°) with
+    /// ±5° of rotation, then one circumduction; knee bent 10°.
+    HipStar,
+    /// Knee flexion: standing on the other leg, hip flexed 20°, the knee bent from 0° to 90°
+    /// and back three times about the thigh's z axis alone (a pure hinge whose axis is z in
+    /// both the thigh's and the shank's bone frames); ankle ±10°.
+    KneeFlexion,
+}
+
+impl Motion {
+    /// `walk`, `static`, `hip-star` or `knee-flexion`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Motion::Walk => "walk",
+            Motion::Static => "static",
+            Motion::HipStar => "hip-star",
+            Motion::KneeFlexion => "knee-flexion",
+        }
+    }
 }
 
 impl Default for SimOptions {
@@ -106,6 +140,7 @@ impl Default for SimOptions {
             speed_m_s: 1.2,
             cycle_s: 1.1,
             truth_per_frame: true,
+            motion: Motion::Walk,
         }
     }
 }
@@ -306,6 +341,43 @@ fn bump(phi: f64, mu: f64, kappa: f64) -> f64 {
     (kappa * ((phi - mu).cos() - 1.0)).exp()
 }
 
+/// Joint angles (x-y-z Euler, rad) of `motion` at time `t` (s) of a trial of `duration` (s):
+/// pelvis (relative to upright, facing +x), hip, knee, ankle.
+fn motion_angles(motion: Motion, t: f64, duration: f64, cycle_s: f64) -> [[f64; 3]; 4] {
+    let d = f64::to_radians;
+    let tau = std::f64::consts::TAU;
+    let u = if duration > 0.0 { t / duration } else { 0.0 };
+    match motion {
+        Motion::Walk => angles(tau * t / cycle_s),
+        Motion::Static => [[0.0; 3], [0.0, 0.0, d(3.0)], [0.0, 0.0, -d(4.0)], [0.0, 0.0, d(2.0)]],
+        Motion::HipStar => {
+            let rot = d(5.0) * (tau * 3.0 * u).sin();
+            let hip = if u < 0.8 {
+                let k = (u / 0.1).floor().min(7.0);
+                let s = u / 0.1 - k;
+                let a = (1.0 - (tau * s).cos()) / 2.0;
+                let th = k * std::f64::consts::FRAC_PI_4;
+                let flex = if th.cos() >= 0.0 { d(30.0) } else { d(20.0) };
+                [d(25.0) * th.sin() * a, rot, flex * th.cos() * a]
+            } else {
+                let w = tau * (u - 0.8) / 0.2;
+                let r = (w / 2.0).sin();
+                [d(20.0) * w.sin() * r, rot, d(25.0) * w.cos() * r]
+            };
+            [[0.0; 3], hip, [0.0, 0.0, -d(10.0)], [0.0; 3]]
+        }
+        Motion::KneeFlexion => {
+            let w = tau * 3.0 * u;
+            [
+                [0.0; 3],
+                [0.0, 0.0, d(20.0)],
+                [0.0, 0.0, -d(45.0) * (1.0 - w.cos())],
+                [0.0, 0.0, d(10.0) * w.sin()],
+            ]
+        }
+    }
+}
+
 /// Joint angles (x-y-z Euler, rad) at gait phase `phi`: pelvis (relative to upright, facing
 /// +x), hip, knee, ankle.
 fn angles(phi: f64) -> [[f64; 3]; 4] {
@@ -348,15 +420,19 @@ fn poses(
     yaw: &Matrix3<f64>,
 ) -> ([Pose; 4], [[f64; 3]; 4]) {
     let phi = std::f64::consts::TAU * t / opts.cycle_s;
-    let ang = angles(phi);
+    let duration = opts.frames as f64 / opts.rate_hz;
+    let ang = motion_angles(opts.motion, t, duration, opts.cycle_s);
     // Upright, facing +X: bone x = X, bone y = Z, bone z = -Y (the subject's right).
     let upright = Matrix3::new(1.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 1.0, 0.0);
     let o_p = yaw
-        * Vector3::new(
-            opts.speed_m_s * t,
-            0.02 * phi.sin(),
-            z0 + 0.02 * (2.0 * phi).cos(),
-        );
+        * match opts.motion {
+            Motion::Walk => Vector3::new(
+                opts.speed_m_s * t,
+                0.02 * phi.sin(),
+                z0 + 0.02 * (2.0 * phi).cos(),
+            ),
+            _ => Vector3::new(0.0, 0.0, z0),
+        };
     let a_p = yaw * upright * xyz(ang[0]);
     let a_t = a_p * xyz(ang[1]);
     let o_t = o_p + a_p * b.hip;
@@ -446,8 +522,12 @@ pub fn simulate(opts: &SimOptions) -> Result<Simulation, SimError> {
 
     // Pelvis height: the lowest foot marker 12 mm above the floor over one cycle.
     let mut lowest = f64::INFINITY;
+    let span = match opts.motion {
+        Motion::Walk => opts.cycle_s,
+        _ => n as f64 / opts.rate_hz,
+    };
     for k in 0..400 {
-        let t = opts.cycle_s * k as f64 / 400.0;
+        let t = span * k as f64 / 400.0;
         let (p, _) = poses(&b, t, opts, 0.0, &Matrix3::identity());
         for (seg, _, local) in b.markers.iter().filter(|m| m.0 == 3) {
             lowest = lowest.min((p[*seg].0 + p[*seg].1 * local).z);
@@ -576,7 +656,10 @@ pub fn simulate(opts: &SimOptions) -> Result<Simulation, SimError> {
     let markers = Markers::from_raw_metres(labels, n, xyz_out)
         .map_err(|e| SimError::InvalidOption(format!("{n} frames: {e}")))?;
     let mut trial = Trial::from_markers(markers, opts.rate_hz);
-    trial.source = format!("simulated paper-right-leg (seed {})", opts.seed);
+    trial.source = match opts.motion {
+        Motion::Walk => format!("simulated paper-right-leg (seed {})", opts.seed),
+        m => format!("simulated paper-right-leg {} (seed {})", m.as_str(), opts.seed),
+    };
 
     let segment_lengths = vec![
         SegmentLength {

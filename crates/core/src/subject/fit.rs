@@ -1,0 +1,346 @@
+//! [`fit_with_subject`]: a trial of the visit fitted with the subject's geometry.
+//!
+//! Segments next to a calibrated joint are framed by the subject's technical frames (their
+//! clusters fitted to the subject's reference shapes, after the clusters are checked against
+//! them), so that the subject's joint vectors mean the same here; the other segments are framed
+//! as a fit without a subject frames them (so that a subject made from a static trial alone
+//! gives exactly the `--static` fit). A calibrated joint's centre is the subject's: Step 2 is
+//! not used for it (it is still computed, as a diagnostic: how far this trial alone would have
+//! put the centre, and how weakly). With [`SubjectFitOptions::refit`] the trial's Eq. 3 and the
+//! subject's centre are combined by their uncertainties ([`super::uncertainty::combine`]): the
+//! directions this trial determines well follow the trial, the others the subject. Joints the
+//! subject does not calibrate get this trial's Step 2, as always. [`SubjectUse`] says, per
+//! segment, joint and landmark, where each came from, with each centre's uncertainty.
+//!
+//! The trial's landmarks are the caller's: reconstruct them first with
+//! [`super::technical::landmark_calibration`] (as the pipeline does), and record what that did
+//! with [`SubjectUse::add_landmarks`].
+
+use std::path::Path;
+
+use nalgebra::Vector3;
+use rayon::prelude::*;
+
+use super::technical::{check_cluster, frame_def};
+use super::uncertainty::{combine, covariance, principal, residual_variance};
+use super::CalibrateError;
+use crate::estimate::accumulator::{Matrix6, Vector6};
+use crate::estimate::calibration::{CalibrationOptions, Reconstruction};
+use crate::estimate::fit::{fit_from_geometry, Fit};
+use crate::estimate::frames::SegmentFrames;
+use crate::estimate::joint_geometry::{accumulate_joint, joint_geometry};
+use crate::estimate::joints::JointSolution;
+use crate::estimate::options::FitOptions;
+use crate::estimate::resolve::{check_markers, check_structure, resolve_segment};
+use crate::estimate::tentative::{check_estimated, check_trial, TentativeFrameDef, TentativeFrames};
+use linkfit_data::model::Model;
+use linkfit_data::subject::Subject;
+use linkfit_data::trial::Trial;
+
+/// Options of [`fit_with_subject`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct SubjectFitOptions {
+    /// The fit's options (the frame method of segments the subject does not frame, Step 2's
+    /// bounds for joints it does not calibrate, v-markers, parallelism).
+    pub fit: FitOptions,
+    /// Refine the calibrated centres with this trial's Eq. 3, the subject's as the prior.
+    pub refit: bool,
+    /// Cluster tolerances (this trial's clusters against the subject's reference shapes).
+    pub clusters: CalibrationOptions,
+    /// Names the subject file in errors.
+    pub source: String,
+}
+
+impl Default for SubjectFitOptions {
+    fn default() -> Self {
+        SubjectFitOptions {
+            fit: FitOptions::default(),
+            refit: false,
+            clusters: CalibrationOptions::default(),
+            source: "the subject file".into(),
+        }
+    }
+}
+
+/// Where a segment's technical frame came from.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct SegmentSource {
+    /// The segment.
+    pub segment: String,
+    /// `subject file (reference shape from TRIAL)` or `this trial`.
+    pub frame_from: String,
+}
+
+/// Where a joint centre came from, and how well it is known.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct JointSource {
+    /// The joint.
+    pub joint: String,
+    /// `subject file (functional trial TRIAL)`, `subject file (TRIAL) refined by this trial's
+    /// Step 2`, `this trial's Step 2`, or `regression (METHOD)`.
+    pub source: String,
+    /// The centre used, in the parent's technical frame (m).
+    pub centre_parent_m: [f64; 3],
+    /// Its standard deviations (mm, descending) along its principal axes.
+    pub uncertainty_sd_mm: [f64; 3],
+    /// The principal axes (unit, parent's technical frame).
+    pub uncertainty_axes_parent: [[f64; 3]; 3],
+    /// For a calibrated joint: where this trial's own Step 2 put the centre (parent's frame, m)
+    /// and its distance from the subject's (m), and how many directions it left weak.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub this_trial_alone: Option<TrialAlone>,
+}
+
+/// What this trial's Step 2 alone would have given for a calibrated joint.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct TrialAlone {
+    /// Its centre in the parent's technical frame (m).
+    pub centre_parent_m: [f64; 3],
+    /// Its distance from the centre used (m).
+    pub distance_m: f64,
+    /// Directions it determined weakly or not at all.
+    pub weak_directions: usize,
+    /// Its Eq.-3 residual (m).
+    pub residual_rms_m: f64,
+}
+
+/// Where a landmark came from.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct LandmarkSource {
+    /// The landmark.
+    pub landmark: String,
+    /// `subject file (static TRIAL), reconstructed in N of M frames` or `measured in this
+    /// trial`.
+    pub source: String,
+}
+
+/// What a fit took from a subject file (`summary.json`: `calibration`).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct SubjectUse {
+    /// The subject file (as given).
+    pub subject: String,
+    /// Its static trial, when it had one.
+    pub static_trial: Option<String>,
+    /// Its functional trials.
+    pub functional_trials: Vec<String>,
+    /// Whether the calibrated centres were refined by this trial (`--refit`).
+    pub refit: bool,
+    /// Per segment (model order).
+    pub segments: Vec<SegmentSource>,
+    /// Per joint (model order).
+    pub joints: Vec<JointSource>,
+    /// Per landmark of the model.
+    pub landmarks: Vec<LandmarkSource>,
+}
+
+impl SubjectUse {
+    /// Records what the reconstruction of the subject's landmarks in the trial did.
+    pub fn add_landmarks(&mut self, subject: &Subject, rec: &Reconstruction, frames: usize) {
+        let from = subject
+            .static_trial
+            .as_ref()
+            .map_or("the subject file".to_string(), |s| s.source.clone());
+        for l in &rec.landmarks {
+            self.landmarks.push(LandmarkSource {
+                landmark: l.name.clone(),
+                source: format!(
+                    "subject file (static {from}), reconstructed in {} of {frames} frames",
+                    l.frames
+                ),
+            });
+        }
+        for m in &rec.measured {
+            self.landmarks.push(LandmarkSource {
+                landmark: m.clone(),
+                source: "measured in this trial".into(),
+            });
+        }
+    }
+}
+
+/// A trial fitted with a subject.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SubjectFit {
+    /// The fit (Steps 1–2 with the subject's geometry, the chain, v-markers).
+    pub fit: Fit,
+    /// Where everything came from.
+    pub usage: SubjectUse,
+}
+
+fn arr(v: &Vector3<f64>) -> [f64; 3] {
+    [v.x, v.y, v.z]
+}
+
+fn stack(a: &Vector3<f64>, b: &Vector3<f64>) -> Vector6 {
+    Vector6::new(a[0], a[1], a[2], b[0], b[1], b[2])
+}
+
+fn v3(p: &[f64; 3]) -> Vector3<f64> {
+    Vector3::new(p[0], p[1], p[2])
+}
+
+/// Fits `trial` (labels the model's names, landmarks already reconstructed) with `subject`'s
+/// geometry (module documentation).
+pub fn fit_with_subject(
+    trial: &Trial,
+    model: &Model,
+    subject: &Subject,
+    opts: &SubjectFitOptions,
+) -> Result<SubjectFit, CalibrateError> {
+    subject.check(model, Path::new(&opts.source))?;
+    check_trial(trial)?;
+    check_structure(trial, model)?;
+    let calibrated: Vec<Option<&linkfit_data::subject::SubjectJoint>> =
+        model.joints.iter().map(|j| subject.joint(&j.name)).collect();
+    let framed: Vec<bool> = (0..model.segments.len())
+        .map(|s| {
+            model
+                .joints
+                .iter()
+                .zip(&calibrated)
+                .any(|(j, c)| c.is_some() && (j.parent == s || j.child == s))
+        })
+        .collect();
+    check_markers(
+        trial,
+        model,
+        (0..model.segments.len()).filter(|&s| !framed[s]),
+    )?;
+    let mut defs: Vec<TentativeFrameDef> = Vec::with_capacity(model.segments.len());
+    let mut warnings = Vec::new();
+    let mut seg_sources = Vec::new();
+    for (s, seg) in model.segments.iter().enumerate() {
+        if framed[s] {
+            // The subject's check guarantees the segments of a calibrated joint are there.
+            let Some(ss) = subject.segment(&seg.name) else {
+                return Err(CalibrateError::Subject(
+                    linkfit_data::subject::SubjectError::Invalid {
+                        path: opts.source.clone().into(),
+                        what: format!("segment {}", seg.name),
+                        msg: "no technical frame for a segment of a calibrated joint".into(),
+                    },
+                ));
+            };
+            if ss.frame == linkfit_data::model::FrameChoice::Cluster {
+                check_cluster(trial, subject, ss, &opts.clusters)?;
+            }
+            defs.push(frame_def(trial, model, s, ss)?);
+            seg_sources.push(SegmentSource {
+                segment: seg.name.clone(),
+                frame_from: format!("subject file (reference shape from {})", ss.reference_from),
+            });
+        } else {
+            let (def, w) = resolve_segment(trial, model, s, &opts.fit)?;
+            defs.push(def);
+            warnings.extend(w);
+            seg_sources.push(SegmentSource {
+                segment: seg.name.clone(),
+                frame_from: "this trial".into(),
+            });
+        }
+    }
+    let segments: Vec<SegmentFrames> = if opts.fit.parallel {
+        defs.par_iter().map(|d| d.frames(trial)).collect()
+    } else {
+        defs.iter().map(|d| d.frames(trial)).collect()
+    };
+    for (s, frames) in segments.iter().enumerate() {
+        check_estimated(trial, model, s, frames)?;
+    }
+    let tentative = TentativeFrames {
+        segments,
+        methods: defs.iter().map(TentativeFrameDef::method).collect(),
+        warnings,
+    };
+    let (mut solutions, mut joint_warnings) =
+        joint_geometry(trial, model, &tentative, &opts.fit)?;
+    let mut joint_sources = Vec::new();
+    for (ji, (j, cal)) in model.joints.iter().zip(&calibrated).enumerate() {
+        let (pf, cf) = (&tentative.segments[j.parent], &tentative.segments[j.child]);
+        let own = &solutions[ji];
+        let Some(cal) = cal else {
+            // This trial's Step 2 (or a regression pinned for the frames).
+            let acc = accumulate_joint(trial, pf, cf, None);
+            let x = stack(&own.r_parent, &own.r_child);
+            let (sd, axes) = principal(&covariance(&acc, &x));
+            joint_sources.push(JointSource {
+                joint: j.name.clone(),
+                source: if own.centre_given {
+                    let m = j
+                        .regression
+                        .as_ref()
+                        .map_or("?".into(), |r| format!("{:?}", r.method).to_lowercase());
+                    format!("regression ({m})")
+                } else {
+                    "this trial's Step 2".into()
+                },
+                centre_parent_m: arr(&own.r_parent),
+                uncertainty_sd_mm: sd.map(|s| s * 1e3),
+                uncertainty_axes_parent: axes.map(|a| arr(&a)),
+                this_trial_alone: None,
+            });
+            continue;
+        };
+        let acc = accumulate_joint(trial, pf, cf, None);
+        let x_own = stack(&own.r_parent, &own.r_child);
+        let x0 = stack(&v3(&cal.centre_parent_m), &v3(&cal.centre_child_m));
+        let p = Matrix6::from_fn(|r, c| cal.uncertainty.covariance_m2[r][c]);
+        let (x, cov, source) = if opts.refit {
+            let s2 = residual_variance(&acc, &x_own);
+            let (x, cov) = combine(&acc, s2, &x0, &p);
+            (
+                x,
+                cov,
+                format!(
+                    "subject file ({}) refined by this trial's Step 2",
+                    cal.trial
+                ),
+            )
+        } else {
+            (x0, p, format!("subject file (functional trial {})", cal.trial))
+        };
+        let weak_alone = own.weak.len() + own.undetermined.as_ref().map_or(0, |u| u.axes_parent.len());
+        let r_parent = Vector3::new(x[0], x[1], x[2]);
+        let r_child = Vector3::new(x[3], x[4], x[5]);
+        let alone = TrialAlone {
+            centre_parent_m: arr(&own.r_parent),
+            distance_m: (own.r_parent - r_parent).norm(),
+            weak_directions: weak_alone,
+            residual_rms_m: own.residual_rms_m,
+        };
+        let (sd, axes) = principal(&cov);
+        joint_sources.push(JointSource {
+            joint: j.name.clone(),
+            source,
+            centre_parent_m: arr(&r_parent),
+            uncertainty_sd_mm: sd.map(|s| s * 1e3),
+            uncertainty_axes_parent: axes.map(|a| arr(&a)),
+            this_trial_alone: Some(alone),
+        });
+        solutions[ji] = JointSolution {
+            r_parent,
+            r_child,
+            residual_rms_m: acc.mean_square_residual(&x).sqrt(),
+            singular_values: own.singular_values,
+            condition: own.condition,
+            frames_used: acc.n,
+            undetermined: None,
+            weak: Vec::new(),
+            centre_given: true,
+        };
+        joint_warnings.retain(|w| w.joint() != Some(j.name.as_str()));
+    }
+    let fit = fit_from_geometry(trial, model, tentative, solutions, joint_warnings, &opts.fit);
+    Ok(SubjectFit {
+        fit,
+        usage: SubjectUse {
+            subject: opts.source.clone(),
+            static_trial: subject.static_trial.as_ref().map(|s| s.source.clone()),
+            functional_trials: subject.functional.iter().map(|f| f.source.clone()).collect(),
+            refit: opts.refit,
+            segments: seg_sources,
+            joints: joint_sources,
+            landmarks: Vec::new(),
+        },
+    })
+}
