@@ -52,7 +52,7 @@
 //! # Ok(()) }
 //! ```
 
-pub use linkfit_app::{batch, pipeline};
+pub use linkfit_app::{batch, pipeline, visit};
 pub use linkfit_core::{condition, dynamics, estimate, simulate, solver, subject, Fitted};
 pub use linkfit_data::{loads, model, request, trial};
 pub use linkfit_io as io;

@@ -2,9 +2,11 @@
 //!
 //! The fifth layer of linkfit: [`pipeline`] reads one trial, renames its labels, calibrates,
 //! conditions, fits and expresses it in anatomical frames, and writes its output folder;
-//! [`batch`] does it for many trials in parallel. The front ends (the command line, Python) call
+//! [`batch`] does it for many trials in parallel; [`visit`] calibrates a subject from the trials
+//! of a calibration visit and writes its subject file. The front ends (the command line, Python) call
 //! these.
 
 pub mod batch;
+pub mod visit;
 pub mod dynamics;
 pub mod pipeline;

@@ -70,6 +70,15 @@ pub enum PipelineError {
     /// Steps 1–2.
     #[error(transparent)]
     Fit(#[from] FitError),
+    /// Subject calibration, or a fit with a subject file.
+    #[error(transparent)]
+    Subject(#[from] linkfit_core::subject::CalibrateError),
+    /// Reading or checking a subject file.
+    #[error(transparent)]
+    SubjectFile(#[from] linkfit_data::subject::SubjectError),
+    /// Both a subject file and a static trial.
+    #[error("give either a subject file or a static trial: the subject file already holds the static trial's landmarks (calibrate it with the static trial)")]
+    SubjectAndStatic,
     /// Step 3.
     #[error(transparent)]
     Anatomy(#[from] AnatomyError),
@@ -261,6 +270,9 @@ pub fn run_trial_with(
             error,
         }
     })?;
+    if req.subject.is_some() && static_trial.is_some() {
+        return Err(PipelineError::SubjectAndStatic);
+    }
     let mut static_for_markers: Option<Trial> = None;
     if req.marker_positions == MarkerSource::Static && static_trial.is_none() {
         return Err(PipelineError::StaticMarkersWithoutStatic);
@@ -301,7 +313,13 @@ pub fn run_trial_with(
         frames: req.frames,
         ..FitOptions::default()
     };
-    let chain_fit = linkfit_core::estimate::fit(&trial, &model, &opts)?;
+    let (chain_fit, calibration) = match &req.subject {
+        Some(path) => {
+            let (fit, usage) = fit_with_subject_file(req, path, &model, &mut trial, &mut notes)?;
+            (fit, Some(usage))
+        }
+        None => (linkfit_core::estimate::fit(&trial, &model, &opts)?, None),
+    };
     let want_global = req.solver == SolverChoice::Global || req.compare_solvers;
     let global = if want_global {
         let mut gopts = GlobalOptions::default();
@@ -399,7 +417,60 @@ pub fn run_trial_with(
         notes,
         dynamics,
         read_warnings: Vec::new(),
+        calibration,
     })
+}
+
+/// The fit of `trial` with the subject file `path`: its landmarks reconstructed from the file
+/// (after its clusters are checked against the file's), then Steps 1–2 with the file's geometry
+/// ([`linkfit_core::subject::fit_with_subject`]); notes say where each centre came from.
+fn fit_with_subject_file(
+    req: &FitRequest,
+    path: &str,
+    model: &Model,
+    trial: &mut Trial,
+    notes: &mut Vec<String>,
+) -> Result<(linkfit_core::estimate::Fit, linkfit_core::subject::SubjectUse), PipelineError> {
+    use linkfit_core::subject::{fit_with_subject, landmark_calibration, SubjectFitOptions};
+    let subject = linkfit_data::subject::Subject::load(Path::new(path))?;
+    subject.check(model, Path::new(path))?;
+    let mut copts = CalibrationOptions::default();
+    if let Some(t) = req.cluster_tolerance_m {
+        copts.max_distance_change_m = t;
+        copts.max_marker_residual_m = t;
+    }
+    let rec = landmark_calibration(&subject).reconstruct(trial, &copts)?;
+    let sopts = SubjectFitOptions {
+        fit: FitOptions {
+            frames: req.frames,
+            ..FitOptions::default()
+        },
+        refit: req.refit,
+        clusters: copts,
+        source: path.to_string(),
+    };
+    let mut sf = fit_with_subject(trial, model, &subject, &sopts)?;
+    sf.usage.add_landmarks(&subject, &rec, trial.n_frames());
+    for j in &sf.usage.joints {
+        let mut line = format!("joint {}: centre from {}", j.joint, j.source);
+        if let Some(a) = &j.this_trial_alone {
+            line.push_str(&format!(
+                "; this trial's Step 2 alone: {:.1} mm away, {} weak direction(s)",
+                a.distance_m * 1e3,
+                a.weak_directions
+            ));
+        }
+        let sd = j.uncertainty_sd_mm;
+        line.push_str(&format!(
+            "; uncertainty (SD along principal axes) {:.1} / {:.1} / {:.1} mm",
+            sd[0], sd[1], sd[2]
+        ));
+        notes.push(line);
+    }
+    for l in &sf.usage.landmarks {
+        notes.push(format!("landmark {}: {}", l.landmark, l.source));
+    }
+    Ok((sf.fit, sf.usage))
 }
 
 /// Writes the output folder of `f` into `dir` (see [`linkfit_products::output`]) and records the request
@@ -414,6 +485,7 @@ pub fn write_outputs(dir: &Path, f: &Fitted) -> Result<Vec<PathBuf>, linkfit_io:
         read_warnings: &f.read_warnings,
         solver: Some((f.request.solver, f.global.as_ref())),
         compared: f.compared.as_ref().map(|c| (c.solver, &c.fit)),
+        calibration: f.calibration.as_ref(),
     };
     linkfit_products::output::write_output(dir, &f.fit, extras)
 }

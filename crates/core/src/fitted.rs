@@ -36,6 +36,9 @@ pub struct Fitted {
     /// frame count taken from another parameter... (`linkfit_io::Recording::warnings`); empty
     /// for a trial made in memory. `summary.json` lists them first under `warnings`.
     pub read_warnings: Vec<String>,
+    /// What the fit took from a subject file (`--subject`): per segment, joint and landmark,
+    /// where it came from, and each centre's uncertainty.
+    pub calibration: Option<crate::subject::SubjectUse>,
 }
 
 /// The other solver's result on the same trial (`--compare-solvers`).

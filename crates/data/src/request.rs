@@ -107,6 +107,14 @@ pub struct FitRequest {
     /// Inverse dynamics, when asked for (`--dynamics`).
     #[serde(default)]
     pub dynamics: Option<DynamicsRequest>,
+    /// A subject file (`linkfit calibrate`): technical frames, landmarks and calibrated joint
+    /// centres for this trial (`--subject`).
+    #[serde(default)]
+    pub subject: Option<String>,
+    /// With a subject file: refine its calibrated centres with this trial's Step 2, the file's
+    /// values as the prior (`--refit`).
+    #[serde(default)]
+    pub refit: bool,
 }
 
 /// The frame in which `dynamics.csv` resolves joint forces and moments (`--moments-in`).
@@ -193,6 +201,8 @@ impl FitRequest {
             max_iterations: None,
             marker_positions: MarkerSource::Trial,
             dynamics: None,
+            subject: None,
+            refit: false,
         }
     }
 
@@ -213,6 +223,7 @@ impl FitRequest {
             },
             map: self.map.as_deref().map(abs),
             static_trial: self.static_trial.as_deref().map(abs),
+            subject: self.subject.as_deref().map(abs),
             dynamics: self.dynamics.as_ref().map(|d| DynamicsRequest {
                 grf: d.grf.as_deref().map(abs),
                 grf_setup: d.grf_setup.as_deref().map(abs),

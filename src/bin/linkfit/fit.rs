@@ -77,6 +77,14 @@ pub struct Args {
     /// segments' markers and then reconstructed in the trial (CAST).
     #[arg(long = "static", value_name = "STATIC")]
     pub static_trial: Option<PathBuf>,
+    /// A subject file (`linkfit calibrate`): segments framed by its clusters, landmarks and the
+    /// calibrated joint centres taken from it (Step 2 is not re-run for those joints).
+    #[arg(long, value_name = "SUBJECT.toml", conflicts_with = "static_trial")]
+    pub subject: Option<PathBuf>,
+    /// With --subject: refine the calibrated centres with this trial's Step 2, the file's values
+    /// as the prior, weighted by their uncertainties.
+    #[arg(long, requires = "subject")]
+    pub refit: bool,
     /// With --static: how much (mm) a cluster may differ from the static trial (distance between
     /// two of its markers, one marker's fit residual) before the fit refuses. Default 10 mm.
     #[arg(long, value_name = "MM")]
@@ -157,6 +165,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let inputs = batch::collect_inputs(&args.trials)?;
     let mut all_inputs = inputs.clone();
     all_inputs.extend(args.static_trial.iter().cloned());
+    all_inputs.extend(args.subject.iter().cloned());
     if let Some(m) = args.map.as_ref() {
         all_inputs.push(m.clone());
     }
@@ -272,6 +281,8 @@ fn request(args: &Args, trial: &Path) -> FitRequest {
             MarkerPositions::Static => MarkerSource::Static,
         },
         dynamics: args.dynamics.request(),
+        subject: args.subject.as_deref().map(|p| p.display().to_string()),
+        refit: args.refit,
     }
 }
 

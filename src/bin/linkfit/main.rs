@@ -5,6 +5,7 @@
 use clap::{Parser, Subcommand};
 
 mod advice;
+mod calibrate;
 mod condition_args;
 mod convert;
 mod demo;
@@ -38,6 +39,8 @@ enum Command {
     Models(models::Args),
     /// Write a synthetic trial of a model with known geometry and motion.
     Simulate(simulate::Args),
+    /// Calibrate a subject from a visit's static and functional trials: write its subject file.
+    Calibrate(calibrate::Args),
     /// Fit a model to a trial: joint centres, link poses, v-marker errors, angles.
     Fit(fit::Args),
     /// Write the HTML report (DIR/report.html) of a fit's output folder.
@@ -57,6 +60,7 @@ fn main() {
         Command::Convert(a) => convert::run(a),
         Command::Models(a) => models::run(a),
         Command::Simulate(a) => simulate::run(a),
+        Command::Calibrate(a) => calibrate::run(a),
         Command::Fit(a) => fit::run(a),
         Command::Report(a) => report::run(a),
         Command::Export(a) => export::run(a),

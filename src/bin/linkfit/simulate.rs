@@ -1,11 +1,12 @@
-//! `linkfit simulate`: writes a synthetic walking trial of `paper-right-leg` and, optionally,
-//! its ground truth as JSON.
+//! `linkfit simulate`: writes a synthetic trial of `paper-right-leg` (a walk, or a trial of a
+//! calibration visit: standing, a hip star arc, knee flexion) and, optionally, its ground truth
+//! as JSON.
 
 use std::io::Write;
 use std::path::PathBuf;
 
 use anyhow::Context;
-use linkfit::simulate::{simulate, SimOptions};
+use linkfit::simulate::{simulate, Motion, SimOptions};
 
 /// Arguments of `linkfit simulate`.
 #[derive(clap::Args)]
@@ -16,6 +17,11 @@ pub struct Args {
     /// Also write the ground truth (poses, joint centres, lengths, gaps) as JSON.
     #[arg(long, value_name = "FILE.json")]
     truth: Option<PathBuf>,
+    /// What the simulated subject does: `walk` (default), `static` (standing still),
+    /// `hip-star` (the hip's star arc and a circumduction) or `knee-flexion` (a pure hinge about
+    /// the thigh's z axis): the trials of a calibration visit, with known centres and axes.
+    #[arg(long, value_enum, default_value = "walk")]
+    motion: MotionArg,
     /// Number of frames.
     #[arg(long, default_value_t = SimOptions::default().frames)]
     frames: usize,
@@ -59,6 +65,15 @@ pub struct Args {
     plate_noise_n: f64,
 }
 
+/// `--motion` on the command line.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum MotionArg {
+    Walk,
+    Static,
+    HipStar,
+    KneeFlexion,
+}
+
 /// Runs `linkfit simulate`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let opts = SimOptions {
@@ -70,8 +85,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         gaps: args.gaps,
         gap_frames: args.gap_frames,
         yaw_deg: args.yaw_deg,
+        motion: match args.motion {
+            MotionArg::Walk => Motion::Walk,
+            MotionArg::Static => Motion::Static,
+            MotionArg::HipStar => Motion::HipStar,
+            MotionArg::KneeFlexion => Motion::KneeFlexion,
+        },
         ..SimOptions::default()
     };
+    if args.contact && opts.motion != Motion::Walk {
+        anyhow::bail!("--contact simulates a walk's foot contacts: use it with --motion walk");
+    }
     let (trial, truth) = if args.contact {
         let c = linkfit::simulate::contact::simulate_contact(
             &linkfit::simulate::contact::ContactOptions {

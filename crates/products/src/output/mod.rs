@@ -114,6 +114,10 @@ pub struct Extras<'a> {
     /// The other solver's fit (`--compare-solvers`): `summary.json` gets `compared_solver`
     /// ([`compared_json`]).
     pub compared: Option<(SolverChoice, &'a Fit)>,
+    /// What the fit took from a subject file: `summary.json` gets `calibration` (per segment,
+    /// joint and landmark, where it came from; each centre's uncertainty in mm along its
+    /// principal axes).
+    pub calibration: Option<&'a linkfit_core::subject::SubjectUse>,
 }
 
 /// Writes the output folder of `fit` into `dir` (created if needed) and returns the paths
@@ -193,6 +197,11 @@ pub fn write_output(dir: &Path, fit: &Fit, extras: Extras<'_>) -> Result<Vec<Pat
             obj.insert("solver".into(), solver_json(fit, solver, global));
             if let Some((other, of)) = extras.compared {
                 obj.insert("compared_solver".into(), compared_json(of, other, global));
+            }
+            if let Some(c) = extras.calibration {
+                let v = serde_json::to_value(c)
+                    .map_err(|e| Error::new(&summary, ErrorKind::Unwritable(e.to_string())))?;
+                obj.insert("calibration".into(), v);
             }
             if let Some(input) = extras.input {
                 let input = serde_json::to_value(input)

@@ -1,0 +1,177 @@
+//! `linkfit calibrate`: a subject file from a calibration visit's static and functional trials.
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use linkfit::estimate::FrameChoice;
+use linkfit::visit::{run_calibrate, write_subject, CalibrateRequest, FunctionalSpec};
+
+/// Arguments of `linkfit calibrate`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// A built-in model name (see `linkfit models`) or a model file (TOML).
+    #[arg(long)]
+    model: String,
+    /// A label map (TOML) renaming the files' labels to the model's marker names.
+    #[arg(long)]
+    map: Option<PathBuf>,
+    /// The static (standing) trial: technical frames and the landmarks in them.
+    #[arg(long = "static", value_name = "STATIC")]
+    static_trial: Option<PathBuf>,
+    /// A functional trial and the joint(s) it calibrates, `JOINT=FILE` or `JOINT,JOINT=FILE`
+    /// (e.g. `hip=star.c3d`); repeat for several trials.
+    #[arg(long, value_name = "JOINT=FILE", value_parser = parse_functional)]
+    functional: Vec<(Vec<String>, PathBuf)>,
+    /// Override the model's tentative-frame method for every segment.
+    #[arg(long, value_enum)]
+    frames: Option<crate::fit::Frames>,
+    /// How much (mm) a functional trial's cluster may differ from the reference shape. Default
+    /// 10 mm.
+    #[arg(long, value_name = "MM")]
+    cluster_tolerance_mm: Option<f64>,
+    /// The subject file to write (TOML).
+    #[arg(long, value_name = "SUBJECT.toml")]
+    out: PathBuf,
+    /// Replace an existing subject file.
+    #[arg(long)]
+    force: bool,
+}
+
+fn parse_functional(s: &str) -> Result<(Vec<String>, PathBuf), String> {
+    let Some((joints, file)) = s.split_once('=') else {
+        return Err(format!("{s:?}: give JOINT=FILE, e.g. hip=star.c3d"));
+    };
+    let joints: Vec<String> = joints
+        .split(',')
+        .map(|j| j.trim().to_string())
+        .filter(|j| !j.is_empty())
+        .collect();
+    if joints.is_empty() || file.trim().is_empty() {
+        return Err(format!("{s:?}: give JOINT=FILE, e.g. hip=star.c3d"));
+    }
+    Ok((joints, PathBuf::from(file)))
+}
+
+/// Runs `linkfit calibrate`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let inputs: Vec<&PathBuf> = args
+        .static_trial
+        .iter()
+        .chain(args.functional.iter().map(|(_, p)| p))
+        .chain(args.map.iter())
+        .collect();
+    let same = |a: &PathBuf, b: &PathBuf| match (std::path::absolute(a), std::path::absolute(b)) {
+        (Ok(x), Ok(y)) => x == y,
+        _ => a == b,
+    };
+    if inputs.iter().any(|p| same(p, &args.out)) {
+        anyhow::bail!(
+            "--out {} is one of the inputs: give the subject file another name",
+            args.out.display()
+        );
+    }
+    if args.out.exists() && !args.force {
+        anyhow::bail!(
+            "{} exists: give another --out, or --force to replace it",
+            args.out.display()
+        );
+    }
+    let req = CalibrateRequest {
+        model: args.model.clone(),
+        map: args.map.as_ref().map(|p| p.display().to_string()),
+        static_trial: args.static_trial.as_ref().map(|p| p.display().to_string()),
+        functional: args
+            .functional
+            .iter()
+            .map(|(j, p)| FunctionalSpec {
+                joints: j.clone(),
+                trial: p.display().to_string(),
+            })
+            .collect(),
+        frames: args.frames.map(|f| match f {
+            crate::fit::Frames::Triad => FrameChoice::Triad,
+            crate::fit::Frames::Cluster => FrameChoice::Cluster,
+        }),
+        cluster_tolerance_m: args.cluster_tolerance_mm.map(|mm| mm * 1e-3),
+    };
+    let cal = run_calibrate(&req)?;
+    for w in &cal.warnings {
+        eprintln!("warning: {w}");
+    }
+    let s = &cal.subject;
+    println!("subject of model {}", s.model);
+    if let Some(st) = &s.static_trial {
+        println!("  static trial {} ({} frames)", st.source, st.frames);
+    }
+    for seg in &s.segments {
+        println!(
+            "  segment {}: {} frame from {}, {} markers, {} landmarks",
+            seg.name,
+            seg.frame.as_str(),
+            seg.reference_from,
+            seg.markers.len(),
+            seg.landmarks.len()
+        );
+    }
+    for j in &s.joints {
+        let c = j.centre_parent_m;
+        println!(
+            "  joint {} ({} frames of {}): centre ({:.1}, {:.1}, {:.1}) mm in {}; residual {:.2} mm, condition {}",
+            j.name,
+            j.frames_used,
+            j.trial,
+            c[0] * 1e3,
+            c[1] * 1e3,
+            c[2] * 1e3,
+            j.parent,
+            j.residual_rms_m * 1e3,
+            j.condition.map_or("infinite".into(), |c| format!("{c:.1}")),
+        );
+        let u = &j.uncertainty.sd_m;
+        println!(
+            "    uncertainty (SD along principal axes) {:.2} / {:.2} / {:.2} mm",
+            u[0] * 1e3,
+            u[1] * 1e3,
+            u[2] * 1e3
+        );
+        let r = &j.range_of_motion;
+        println!(
+            "    range of motion ({} frames): flexion/extension {:.1}°, ab/adduction {:.1}°, rotation {:.1}°",
+            r.frames, r.flexion_deg, r.abduction_deg, r.rotation_deg
+        );
+        for w in &j.weak {
+            let a = w.axis_parent;
+            println!(
+                "    weak direction ({:.2}, {:.2}, {:.2}){}: fixed by {}",
+                a[0],
+                a[1],
+                a[2],
+                w.could_move_m
+                    .map_or(String::new(), |m| format!(", could move {:.1} cm", m * 100.0)),
+                w.fixed_by
+            );
+        }
+        if let Some(a) = &j.axis {
+            println!(
+                "    SARA axis ({:.3}, {:.3}, {:.3}) in {}: residual {:.2}°, spread {:.1}°",
+                a.axis_parent[0],
+                a.axis_parent[1],
+                a.axis_parent[2],
+                j.parent,
+                a.residual_rad.to_degrees(),
+                a.spread_rad.to_degrees()
+            );
+        }
+        for g in &j.regressions {
+            println!(
+                "    {} regression centre {:.1} mm from it",
+                g.method,
+                g.distance_m * 1e3
+            );
+        }
+    }
+    write_subject(&args.out, s)
+        .with_context(|| format!("writing the subject file {}", args.out.display()))?;
+    println!("wrote {}", args.out.display());
+    Ok(())
+}
