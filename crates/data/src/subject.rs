@@ -144,7 +144,8 @@ pub struct RangeOfMotion {
     /// `anatomical` (the x-y-z Euler angles of the anatomical frames) or `technical` (of the
     /// technical frames, when the trial gives no anatomical frames).
     pub frames: String,
-    /// Range (max − min, degrees) of flexion/extension (about z: sagittal plane).
+    /// Range (degrees, 1st to 99th percentile over the frames) of flexion/extension (about z:
+    /// sagittal plane).
     pub flexion_deg: f64,
     /// Range of ab/adduction (about x: frontal plane).
     pub abduction_deg: f64,

@@ -339,19 +339,26 @@ fn calibrate_joint(
     })
 }
 
-/// Range (max − min, degrees) of each of three angle series.
+/// Range (degrees) of each of three angle series (rad): from the 1st to the 99th percentile, so
+/// that a few noisy or glitched frames do not widen it.
 fn ranges(series: impl Iterator<Item = [f64; 3]>) -> [f64; 3] {
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
+    let mut v: [Vec<f64>; 3] = Default::default();
     for a in series {
         for k in 0..3 {
             if a[k].is_finite() {
-                lo[k] = lo[k].min(a[k]);
-                hi[k] = hi[k].max(a[k]);
+                v[k].push(a[k]);
             }
         }
     }
-    std::array::from_fn(|k| if hi[k] >= lo[k] { (hi[k] - lo[k]).to_degrees() } else { 0.0 })
+    std::array::from_fn(|k| {
+        let x = &mut v[k];
+        if x.is_empty() {
+            return 0.0;
+        }
+        x.sort_by(|a, b| a.total_cmp(b));
+        let at = |q: f64| x[((x.len() - 1) as f64 * q).round() as usize];
+        (at(0.99) - at(0.01)).to_degrees()
+    })
 }
 
 /// The joint's range of motion over the trial: the x-y-z angles of its segments' anatomical

@@ -148,7 +148,7 @@ pub enum CalibrateError {
         markers: String,
     },
     /// A functional trial moved its joint too little to determine the centre.
-    #[error("{source_name}: joint {joint}: too little motion to calibrate the centre ({weak} directions undetermined: range flexion/extension {:.1}°, ab/adduction {:.1}°, rotation {:.1}° in the {} frames): a functional trial must move the joint at least {min_range_deg:.0}° in two planes (a star arc for a hip), or bend it about one axis for a hinge", range.flexion_deg, range.abduction_deg, range.rotation_deg, range.frames)]
+    #[error("{source_name}: joint {joint}: too little motion to calibrate the centre ({weak} direction(s) undetermined; range flexion/extension {:.1}°, ab/adduction {:.1}°, rotation {:.1}° in the {} frames): a functional trial must move the joint at least {min_range_deg:.0}° in two planes (a star arc for a hip), or bend it about one axis for a hinge", range.flexion_deg, range.abduction_deg, range.rotation_deg, range.frames)]
     TooLittleMotion {
         /// The trial.
         source_name: String,
