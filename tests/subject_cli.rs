@@ -99,7 +99,13 @@ fn a_simulated_visit_from_the_command_line() {
             s(&fit),
         ];
         args.extend(extra);
+        args.push("--report");
         let stdout = ok(&args);
+        let html = std::fs::read_to_string(fit.join("report.html")).unwrap();
+        assert!(
+            html.contains("id=\"calibration\"") && html.contains("subject.toml"),
+            "the report shows the calibration"
+        );
         assert!(stdout.contains("joint hip: centre from subject file"), "{stdout}");
         let summary: serde_json::Value =
             serde_json::from_slice(&std::fs::read(fit.join("summary.json")).unwrap()).unwrap();

@@ -58,6 +58,10 @@ pub struct ReportData {
     pub unestimated: Vec<UnestimatedFrame>,
     /// The paper's v-marker error figures, shown beside ours.
     pub paper_reference: Vec<PaperReference>,
+    /// What the fit took from a subject file (`--subject`): its trials, each centre's source
+    /// and uncertainty, each landmark's source.
+    #[serde(default)]
+    pub calibration: Option<CalibrationInfo>,
     /// With inverse dynamics: the force platforms for the replay.
     #[serde(default)]
     pub plates: Vec<super::dynamics::PlateSeries>,
@@ -297,6 +301,7 @@ impl ReportData {
             point_rate_hz,
             display_step: 1,
             paper_reference: PaperReference::paper_right_leg(),
+            calibration: None,
             ..ReportData::default()
         }
     }
@@ -426,4 +431,32 @@ mod tests {
         assert!((p[2].mean_m - 0.00935).abs() < 1e-12);
         assert!((p[0].plus_minus_m - 0.00233).abs() < 1e-12);
     }
+}
+
+/// The calibration a fit used (a subject file), for the report.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct CalibrationInfo {
+    /// The subject file.
+    pub subject: String,
+    /// Its trials: the static trial and the functional ones.
+    pub trials: Vec<String>,
+    /// Per joint: its name, where its centre came from, its standard deviations (mm) along its
+    /// principal axes, and what this trial's Step 2 alone gave (in words), if calibrated.
+    pub joints: Vec<CalibratedJoint>,
+    /// Per landmark: its name and where it came from.
+    pub landmarks: Vec<(String, String)>,
+}
+
+/// One joint's centre in [`CalibrationInfo`].
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct CalibratedJoint {
+    /// The joint.
+    pub joint: String,
+    /// Where its centre came from.
+    pub source: String,
+    /// Standard deviations (mm, descending) along the centre's principal axes.
+    pub sd_mm: [f64; 3],
+    /// This trial's Step 2 alone, in words (`31 mm away, 1 weak direction`), for a calibrated
+    /// joint.
+    pub alone: Option<String>,
 }

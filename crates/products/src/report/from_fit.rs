@@ -57,6 +57,38 @@ impl ReportData {
         if let Some(dy) = &f.dynamics {
             super::dynamics::add_dynamics(&mut d, dy);
         }
+        if let Some(c) = &f.calibration {
+            d.calibration = Some(super::data::CalibrationInfo {
+                subject: c.subject.clone(),
+                trials: c
+                    .static_trial
+                    .iter()
+                    .map(|s| format!("static: {s}"))
+                    .chain(c.functional_trials.iter().map(|s| format!("functional: {s}")))
+                    .collect(),
+                joints: c
+                    .joints
+                    .iter()
+                    .map(|j| super::data::CalibratedJoint {
+                        joint: j.joint.clone(),
+                        source: j.source.clone(),
+                        sd_mm: j.uncertainty_sd_mm,
+                        alone: j.this_trial_alone.as_ref().map(|a| {
+                            format!(
+                                "{:.1} mm away, {} weak direction(s)",
+                                a.distance_m * 1e3,
+                                a.weak_directions
+                            )
+                        }),
+                    })
+                    .collect(),
+                landmarks: c
+                    .landmarks
+                    .iter()
+                    .map(|l| (l.landmark.clone(), l.source.clone()))
+                    .collect(),
+            });
+        }
         d
     }
 

@@ -36,7 +36,7 @@ use std::io::Write as _;
 use std::path::Path;
 
 pub use data::{
-    AngleSeries, ComparedAngles, ComparedMarker, ErrorSeries, ErrorStats, JointCentreSeries,
+    AngleSeries, CalibratedJoint, CalibrationInfo, ComparedAngles, ComparedMarker, ErrorSeries, ErrorStats, JointCentreSeries,
     JointInfo, LinkPose, LinkPoseSeries, PaperReference, PointSeries, ReportData, SegmentInfo,
     SkinCell, SkinGrid, SolverComparison, UnestimatedFrame,
 };

@@ -607,6 +607,7 @@ fn skin_section(h: &mut String, d: &ReportData) {
 fn tables_section(h: &mut String, d: &ReportData) {
     h.push_str("<section id=\"tables\"><h2>Model and diagnostics</h2>");
     joints_table(h, d);
+    calibration_table(h, d);
     h.push_str("<div class=\"split\"><div>");
     // Model and segments.
     let _ = write!(
@@ -642,6 +643,41 @@ fn tables_section(h: &mut String, d: &ReportData) {
     h.push_str("</tbody></table></div><div>");
     unestimated_table(h, d);
     h.push_str("</div></div></section>\n");
+}
+
+/// The subject file's part of the fit: its trials, each centre's source and uncertainty, each
+/// landmark's source.
+fn calibration_table(h: &mut String, d: &ReportData) {
+    let Some(c) = &d.calibration else {
+        return;
+    };
+    let _ = write!(
+        h,
+        "<table id=\"calibration\"><caption>Calibration: subject file {} ({})</caption><thead><tr><th>joint</th><th class=\"wide\">centre from</th><th>uncertainty, SD along principal axes (mm)</th><th>this trial's Step 2 alone</th></tr></thead><tbody>",
+        esc(&c.subject),
+        esc(&c.trials.join("; "))
+    );
+    for j in &c.joints {
+        let _ = write!(
+            h,
+            "<tr><td>{}</td><td>{}</td><td class=\"n\">{} / {} / {}</td><td>{}</td></tr>",
+            esc(&j.joint),
+            esc(&j.source),
+            fixed(j.sd_mm[0], 2),
+            fixed(j.sd_mm[1], 2),
+            fixed(j.sd_mm[2], 2),
+            j.alone.as_deref().map_or("—".to_string(), esc)
+        );
+    }
+    for (l, src) in &c.landmarks {
+        let _ = write!(
+            h,
+            "<tr><td>{}</td><td colspan=\"3\">landmark: {}</td></tr>",
+            esc(l),
+            esc(src)
+        );
+    }
+    h.push_str("</tbody></table>");
 }
 
 fn joints_table(h: &mut String, d: &ReportData) {
