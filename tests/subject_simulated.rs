@@ -116,6 +116,19 @@ fn rigid_visit_recovers_the_hip_centre_and_the_knee_axis() {
     assert_eq!(knee.weak.len(), 1, "{:?}", knee.weak);
     let axis = knee.axis.as_ref().expect("a SARA axis for the knee");
     assert!(axis.residual_rad < 1e-6, "{axis:?}");
+    // Cross-talk: the simulated epicondyles and malleoli are not on the hinge axis (LE−ME is
+    // tilted 3.8°, LM−MM 14°), so flexion leaks into ab/adduction with the anatomical axes;
+    // about the functional axis there is none.
+    let (ca, cf) = (
+        axis.crosstalk_anatomical.unwrap(),
+        axis.crosstalk_functional.unwrap(),
+    );
+    let (ra, rf) = (
+        axis.abduction_range_anatomical_deg.unwrap(),
+        axis.abduction_range_functional_deg.unwrap(),
+    );
+    assert!(ca > 0.9 && ra > 10.0, "{axis:?}");
+    assert!(cf.abs() < 1e-6 && rf < 1e-6, "{axis:?}");
     let thigh = &fitted.fit.segments[1].link;
     let shank = &fitted.fit.segments[2].link;
     let kc = &fitted.fit.joints[1];

@@ -168,6 +168,22 @@ pub struct SubjectAxis {
     pub residual_rad: f64,
     /// RMS spread (rad) of the rotation about the axis over the trial: how well it is known.
     pub spread_rad: f64,
+    /// Cross-talk over the trial with the model's anatomical frames: Pearson's correlation of
+    /// flexion with ab/adduction (x-y-z angles of the joint), 0 when ab/adduction stays constant
+    /// to 0.01°. Absent without anatomical frames.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub crosstalk_anatomical: Option<f64>,
+    /// The same with both segments' medio-lateral (z) axes replaced by this functional axis.
+    /// 0 when ab/adduction stays constant to 0.01°.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub crosstalk_functional: Option<f64>,
+    /// The range (degrees, 1st to 99th percentile) of ab/adduction over the trial with the
+    /// anatomical axes: how much flexion leaks into it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub abduction_range_anatomical_deg: Option<f64>,
+    /// The same with the functional axis.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub abduction_range_functional_deg: Option<f64>,
 }
 
 /// A regression's centre of the same joint, beside the calibrated one.

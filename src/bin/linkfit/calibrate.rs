@@ -161,6 +161,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 a.residual_rad.to_degrees(),
                 a.spread_rad.to_degrees()
             );
+            if let (Some(an), Some(fu), Some(ra), Some(rf)) = (
+                a.crosstalk_anatomical,
+                a.crosstalk_functional,
+                a.abduction_range_anatomical_deg,
+                a.abduction_range_functional_deg,
+            ) {
+                println!(
+                    "    cross-talk (correlation of flexion with ab/adduction; ab/adduction range): {an:+.3}, {ra:.1}° with the anatomical axes; {fu:+.3}, {rf:.1}° with the functional axis"
+                );
+            }
         }
         for g in &j.regressions {
             println!(

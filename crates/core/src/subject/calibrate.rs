@@ -41,6 +41,7 @@ use linkfit_data::subject::{
     FunctionalUsed, RangeOfMotion, RegressionCentre, Subject, SubjectAxis, SubjectJoint,
     SubjectSegment, TrialUsed, Uncertainty, WeakDirection, SUBJECT_FORMAT, SUBJECT_VERSION,
 };
+use crate::estimate::frames::SegmentFrames;
 use linkfit_data::trial::Trial;
 
 /// A functional trial (labels already the model's names) and the joints it calibrates.
@@ -238,7 +239,6 @@ fn calibrate_joint(
         });
     };
     let x = Vector6::from_iterator(sol.r_parent.iter().chain(&sol.r_child).copied());
-    let range = range_of_motion(trial, model, subject, j, &sol.r_parent, &sol.r_child, pf, cf);
     // Weak and undetermined directions.
     let mut weak: Vec<WeakDirection> = Vec::new();
     if let Some(u) = &sol.undetermined {
@@ -267,6 +267,15 @@ fn calibrate_joint(
     } else {
         None
     };
+    let (range, crosstalk) = range_of_motion(
+        trial,
+        model,
+        subject,
+        j,
+        (&sol.r_parent, &sol.r_child),
+        (pf, cf),
+        axis.as_ref().map(|a| (&a.axis_parent, &a.axis_child)),
+    );
     let small: Vec<(&'static str, f64)> = [
         ("flexion/extension (sagittal plane)", range.flexion_deg),
         ("ab/adduction (frontal plane)", range.abduction_deg),
@@ -334,6 +343,10 @@ fn calibrate_joint(
             axis_child: arr(&a.axis_child),
             residual_rad: a.residual_rad,
             spread_rad: a.spread_rad,
+            crosstalk_anatomical: crosstalk.map(|c| c.0 .0),
+            crosstalk_functional: crosstalk.map(|c| c.1 .0),
+            abduction_range_anatomical_deg: crosstalk.map(|c| c.0 .1),
+            abduction_range_functional_deg: crosstalk.map(|c| c.1 .1),
         }),
         regressions,
     })
@@ -363,21 +376,22 @@ fn ranges(series: impl Iterator<Item = [f64; 3]>) -> [f64; 3] {
 
 /// The joint's range of motion over the trial: the x-y-z angles of its segments' anatomical
 /// frames in a fit of the trial with this centre (Step 3), or, when the trial gives no
-/// anatomical frames, of the technical frames relative to their mean relative posture.
-#[allow(clippy::too_many_arguments)]
+/// anatomical frames, of the technical frames relative to their mean relative posture. With a
+/// functional axis (in the parent's and the child's technical frames) and anatomical frames, also the
+/// cross-talk of the anatomical and of the functional axis (see [`crosstalk`]).
 fn range_of_motion(
     trial: &Trial,
     model: &Model,
     subject: &Subject,
     j: usize,
-    r_parent: &Vector3<f64>,
-    r_child: &Vector3<f64>,
-    pf: &crate::estimate::frames::SegmentFrames,
-    cf: &crate::estimate::frames::SegmentFrames,
-) -> RangeOfMotion {
-    if let Some(r) = anatomical_range(trial, model, subject, j, r_parent, r_child) {
+    centre: (&Vector3<f64>, &Vector3<f64>),
+    frames: (&SegmentFrames, &SegmentFrames),
+    axis: Option<(&Vector3<f64>, &Vector3<f64>)>,
+) -> (RangeOfMotion, Option<((f64, f64), (f64, f64))>) {
+    if let Some(r) = anatomical_range(trial, model, subject, j, centre, axis) {
         return r;
     }
+    let (pf, cf) = frames;
     let q: Vec<Matrix3<f64>> = pf
         .iter()
         .zip(cf.iter())
@@ -389,12 +403,91 @@ fn range_of_motion(
         let e = EulerAngles::of(&mean.tr_mul(m), Sequence::Xyz);
         [e.phi, e.theta, e.psi]
     }));
-    RangeOfMotion {
-        frames: "technical".into(),
-        flexion_deg: r[2],
-        abduction_deg: r[0],
-        rotation_deg: r[1],
+    (
+        RangeOfMotion {
+            frames: "technical".into(),
+            flexion_deg: r[2],
+            abduction_deg: r[0],
+            rotation_deg: r[1],
+        },
+        None,
+    )
+}
+
+/// Pearson's correlation of two series; `None` when either is constant or they are short.
+fn correlation(a: &[f64], b: &[f64]) -> Option<f64> {
+    let n = a.len().min(b.len());
+    if n < 3 {
+        return None;
     }
+    let (ma, mb) = (
+        a.iter().sum::<f64>() / n as f64,
+        b.iter().sum::<f64>() / n as f64,
+    );
+    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
+    for k in 0..n {
+        let (x, y) = (a[k] - ma, b[k] - mb);
+        sab += x * y;
+        saa += x * x;
+        sbb += y * y;
+    }
+    (saa > 0.0 && sbb > 0.0).then(|| sab / (saa * sbb).sqrt())
+}
+
+/// The knee's cross-talk (the standard measure a functional axis improves): Pearson's
+/// correlation over the trial of flexion (x-y-z `psi`) with ab/adduction (`phi`) of the joint,
+/// with the anatomical frames as the model defines them, and with both frames' z axes replaced
+/// by the functional axis (their signs kept; each y made orthogonal to it): `(anatomical,
+/// functional)`, each with the range of ab/adduction (degrees). A hinge measured about its own
+/// axis has no ab/adduction to correlate.
+fn crosstalk(
+    anat: (&SegmentFrames, &SegmentFrames),
+    tech: (&SegmentFrames, &SegmentFrames),
+    axis: (&Vector3<f64>, &Vector3<f64>),
+) -> Option<((f64, f64), (f64, f64))> {
+    let mut flex = [Vec::new(), Vec::new()];
+    let mut abd = [Vec::new(), Vec::new()];
+    // The anatomical frame with its z along `a` (global), its y the part of its own y
+    // orthogonal to it.
+    let about = |m: &Matrix3<f64>, a: Vector3<f64>| -> Option<Matrix3<f64>> {
+        let z = if a.dot(&m.column(2)) < 0.0 { -a } else { a };
+        let z = z.try_normalize(1e-9)?;
+        let y0 = m.column(1).into_owned();
+        let y = (y0 - z * z.dot(&y0)).try_normalize(1e-9)?;
+        Some(Matrix3::from_columns(&[y.cross(&z), y, z]))
+    };
+    for t in 0..anat.0.len() {
+        let (Some(pa), Some(ca), Some(pt), Some(ct)) = (
+            anat.0.pose(t),
+            anat.1.pose(t),
+            tech.0.pose(t),
+            tech.1.pose(t),
+        ) else {
+            continue;
+        };
+        let (Some(pf), Some(cf)) = (
+            about(&pa.rotation, pt.rotation * axis.0),
+            about(&ca.rotation, ct.rotation * axis.1),
+        ) else {
+            continue;
+        };
+        for (k, (p, c)) in [(pa.rotation, ca.rotation), (pf, cf)].iter().enumerate() {
+            let e = EulerAngles::of(&p.tr_mul(c), Sequence::Xyz);
+            flex[k].push(e.psi);
+            abd[k].push(e.phi);
+        }
+    }
+    // Ab/adduction constant to 0.01° is no cross-talk (its correlation would be rounding's).
+    let r = |k: usize| -> Option<(f64, f64)> {
+        let range = ranges(abd[k].iter().map(|a| [*a, 0.0, 0.0]))[0];
+        let c = if range < 0.01 {
+            0.0
+        } else {
+            correlation(&flex[k], &abd[k])?
+        };
+        Some((c, range))
+    };
+    Some((r(0)?, r(1)?))
 }
 
 /// The anatomical range of motion (see [`range_of_motion`]); `None` when the trial cannot be
@@ -404,9 +497,10 @@ fn anatomical_range(
     model: &Model,
     subject: &Subject,
     j: usize,
-    r_parent: &Vector3<f64>,
-    r_child: &Vector3<f64>,
-) -> Option<RangeOfMotion> {
+    centre: (&Vector3<f64>, &Vector3<f64>),
+    axis: Option<(&Vector3<f64>, &Vector3<f64>)>,
+) -> Option<(RangeOfMotion, Option<((f64, f64), (f64, f64))>)> {
+    let (r_parent, r_child) = centre;
     let mj = &model.joints[j];
     if model.segments[mj.parent].anatomical.is_none() || model.segments[mj.child].anatomical.is_none()
     {
@@ -455,12 +549,28 @@ fn anatomical_range(
         return None;
     }
     let r = ranges(ja.euler.iter().flatten().map(|e| [e.phi, e.theta, e.psi]));
-    Some(RangeOfMotion {
-        frames: "anatomical".into(),
-        flexion_deg: r[2],
-        abduction_deg: r[0],
-        rotation_deg: r[1],
-    })
+    let ct = axis.and_then(|a| {
+        crosstalk(
+            (
+                &kin.segments.get(mj.parent)?.poses,
+                &kin.segments.get(mj.child)?.poses,
+            ),
+            (
+                &fitted.fit.segments.get(mj.parent)?.link,
+                &fitted.fit.segments.get(mj.child)?.link,
+            ),
+            a,
+        )
+    });
+    Some((
+        RangeOfMotion {
+            frames: "anatomical".into(),
+            flexion_deg: r[2],
+            abduction_deg: r[0],
+            rotation_deg: r[1],
+        },
+        ct,
+    ))
 }
 
 /// The model's regression centres of joint `j` evaluated over `trial` (or none), in the
