@@ -50,7 +50,14 @@ fn a_simulated_visit_from_the_command_line() {
         ("walk", "walk.c3d"),
     ] {
         ok(&[
-            "simulate", "--motion", m, "--frames", "1200", "--noise-mm", "0.5", "--out",
+            "simulate",
+            "--motion",
+            m,
+            "--frames",
+            "1200",
+            "--noise-mm",
+            "0.5",
+            "--out",
             s(&f(file)),
         ]);
     }
@@ -68,7 +75,10 @@ fn a_simulated_visit_from_the_command_line() {
         "--out",
         s(&subject),
     ]);
-    assert!(out.contains("joint hip") && out.contains("SARA axis"), "{out}");
+    assert!(
+        out.contains("joint hip") && out.contains("SARA axis"),
+        "{out}"
+    );
     let text = std::fs::read_to_string(&subject).unwrap();
     assert!(text.starts_with("# linkfit subject file"), "{text}");
     assert!(text.contains("version = 1") && text.contains("[[joint]]"));
@@ -85,7 +95,10 @@ fn a_simulated_visit_from_the_command_line() {
     assert!(e.contains("exists") && e.contains("--force"), "{e}");
 
     // One trial, then --refit.
-    for (extra, source) in [(None, "subject file (functional"), (Some("--refit"), "refined")] {
+    for (extra, source) in [
+        (None, "subject file (functional"),
+        (Some("--refit"), "refined"),
+    ] {
         let fit = f(if extra.is_some() { "refit" } else { "fit" });
         let walk = f("walk.c3d");
         let mut args = vec![
@@ -106,14 +119,23 @@ fn a_simulated_visit_from_the_command_line() {
             html.contains("id=\"calibration\"") && html.contains("subject.toml"),
             "the report shows the calibration"
         );
-        assert!(stdout.contains("joint hip: centre from subject file"), "{stdout}");
+        assert!(
+            stdout.contains("joint hip: centre from subject file"),
+            "{stdout}"
+        );
         let summary: serde_json::Value =
             serde_json::from_slice(&std::fs::read(fit.join("summary.json")).unwrap()).unwrap();
         let hip = &summary["calibration"]["joints"][0];
         assert_eq!(hip["joint"], "hip");
         assert!(hip["source"].as_str().unwrap().contains(source), "{hip}");
-        assert_eq!(summary["calibration"]["joints"][2]["source"], "this trial's Step 2");
-        assert!(summary["input"]["subject"].as_str().unwrap().ends_with("subject.toml"));
+        assert_eq!(
+            summary["calibration"]["joints"][2]["source"],
+            "this trial's Step 2"
+        );
+        assert!(summary["input"]["subject"]
+            .as_str()
+            .unwrap()
+            .ends_with("subject.toml"));
         assert_eq!(summary["joints"]["hip"]["centre_given"], true);
     }
     // A batch: every trial of a folder with the subject file.
@@ -121,7 +143,12 @@ fn a_simulated_visit_from_the_command_line() {
     std::fs::create_dir_all(&trials).unwrap();
     for n in ["w1.c3d", "w2.c3d"] {
         ok(&[
-            "simulate", "--frames", "600", "--seed", "7", "--out",
+            "simulate",
+            "--frames",
+            "600",
+            "--seed",
+            "7",
+            "--out",
             s(&trials.join(n)),
         ]);
     }
@@ -158,7 +185,10 @@ fn a_simulated_visit_from_the_command_line() {
         "--out",
         s(&f("other")),
     ]);
-    assert!(e.contains("calibrated with model paper-right-leg-cluster"), "{e}");
+    assert!(
+        e.contains("calibrated with model paper-right-leg-cluster"),
+        "{e}"
+    );
     let damaged = f("damaged.toml");
     std::fs::write(&damaged, &text[..text.len() / 3]).unwrap();
     let e = fails(&[
@@ -198,7 +228,10 @@ fn a_simulated_visit_from_the_command_line() {
         "--out",
         s(&f("still.toml")),
     ]);
-    assert!(e.contains("static.c3d") && e.contains("too little motion"), "{e}");
+    assert!(
+        e.contains("static.c3d") && e.contains("too little motion"),
+        "{e}"
+    );
     assert!(!f("still.toml").exists());
     let e = fails(&[
         "calibrate",
@@ -217,7 +250,15 @@ fn a_simulated_visit_from_the_command_line() {
 fn the_paper_triad_model_calibrates_from_a_star_arc_alone() {
     let d = dir("triad");
     let star = d.join("star.c3d");
-    ok(&["simulate", "--motion", "hip-star", "--frames", "1500", "--out", s(&star)]);
+    ok(&[
+        "simulate",
+        "--motion",
+        "hip-star",
+        "--frames",
+        "1500",
+        "--out",
+        s(&star),
+    ]);
     let subject = d.join("subject.toml");
     let out = ok(&[
         "calibrate",
@@ -241,6 +282,9 @@ fn the_paper_triad_model_calibrates_from_a_star_arc_alone() {
         "--out",
         s(&d.join("fit")),
     ]);
-    assert!(stdout.contains("joint hip: centre from subject file"), "{stdout}");
+    assert!(
+        stdout.contains("joint hip: centre from subject file"),
+        "{stdout}"
+    );
     let _ = std::fs::remove_dir_all(&d);
 }

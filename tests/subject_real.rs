@@ -80,7 +80,11 @@ fn btk_functional_visit_calibrates_the_left_hip_for_the_walk() {
     .unwrap_or_else(|e| panic!("{e}"));
     let alone = run(&FitRequest::new(walk.clone(), model.clone())).unwrap();
     // The walk alone warns about the left hip; with the subject file it does not.
-    assert!(alone.fit.warnings.iter().any(|w| w.joint() == Some("l_hip")));
+    assert!(alone
+        .fit
+        .warnings
+        .iter()
+        .any(|w| w.joint() == Some("l_hip")));
     assert!(
         !with.fit.warnings.iter().any(|w| w.joint() == Some("l_hip")),
         "{:?}",
@@ -179,7 +183,10 @@ fn btk_functional_trial_with_other_clusters_is_a_named_error() {
     let e = linkfit::subject::fit_with_subject(&walk, &model, &cal.subject, &Default::default())
         .unwrap_err()
         .to_string();
-    assert!(e.contains("FunctionalWalk.c3d") && e.contains("l_thigh"), "{e}");
+    assert!(
+        e.contains("FunctionalWalk.c3d") && e.contains("l_thigh"),
+        "{e}"
+    );
 }
 
 #[test]

@@ -102,7 +102,10 @@ fn rigid_visit_recovers_the_hip_centre_and_the_knee_axis() {
     // The Harrington regression beside it: the simulated hip is Harrington's in the bone frame,
     // whose x is not the regression's (the PSIS sit 2 cm higher), so about a centimetre away.
     let reg = &hip.regressions[0];
-    assert!(reg.method == "harrington" && reg.distance_m < 0.02, "{reg:?}");
+    assert!(
+        reg.method == "harrington" && reg.distance_m < 0.02,
+        "{reg:?}"
+    );
 
     let fitted = fit_with_subject(&v.walk.trial, &m, &back, &SubjectFitOptions::default())
         .unwrap_or_else(|e| panic!("{e}"));
@@ -144,7 +147,11 @@ fn rigid_visit_recovers_the_hip_centre_and_the_knee_axis() {
         let c = kc.centres[t].unwrap();
         let truth = Vector3::from(v.walk.truth.joints[1].centre_m[t]);
         let off = (c - truth) - true_axis * true_axis.dot(&(c - truth));
-        assert!(off.norm() < 1e-6, "frame {t}: knee centre {} m off the axis", off.norm());
+        assert!(
+            off.norm() < 1e-6,
+            "frame {t}: knee centre {} m off the axis",
+            off.norm()
+        );
     }
 }
 
@@ -158,8 +165,7 @@ fn with_noise_or_skin_artefact_the_subject_file_beats_the_walk_alone() {
             let subject = subject_of(&v, &m);
             let with = fit_with_subject(&v.walk.trial, &m, &subject, &SubjectFitOptions::default())
                 .unwrap();
-            let alone =
-                linkfit::estimate::fit(&v.walk.trial, &m, &Default::default()).unwrap();
+            let alone = linkfit::estimate::fit(&v.walk.trial, &m, &Default::default()).unwrap();
             let (e_with, e_alone) = (hip_error(&with.fit, &v.walk), hip_error(&alone, &v.walk));
             eprintln!(
                 "noise {:.0} mm, artefact {:.0} mm, seed {seed}: hip-centre RMS error {:.2} mm with the subject file, {:.2} mm walk alone",
@@ -182,10 +188,16 @@ fn bad_subjects_and_trials_are_named_errors() {
     let subject = subject_of(&v, &m);
     // Another model.
     let other = builtin::get("paper-right-leg").unwrap();
-    let e = fit_with_subject(&v.walk.trial, &other, &subject, &SubjectFitOptions::default())
-        .unwrap_err();
+    let e = fit_with_subject(
+        &v.walk.trial,
+        &other,
+        &subject,
+        &SubjectFitOptions::default(),
+    )
+    .unwrap_err();
     assert!(
-        matches!(e, CalibrateError::Subject(_)) && e.to_string().contains("paper-right-leg-cluster"),
+        matches!(e, CalibrateError::Subject(_))
+            && e.to_string().contains("paper-right-leg-cluster"),
         "{e}"
     );
     // Nonsense by hand: a centre of NaN, a joint's axis not a unit vector.
@@ -196,7 +208,10 @@ fn bad_subjects_and_trials_are_named_errors() {
         Ok(s) => s.check(&m, Path::new("bad.toml")).unwrap_err().to_string(),
         Err(e) => e.to_string(),
     };
-    assert!(msg.contains("bad.toml") && msg.contains("joint hip"), "{msg}");
+    assert!(
+        msg.contains("bad.toml") && msg.contains("joint hip"),
+        "{msg}"
+    );
     let damaged = &text[..text.len() / 2];
     let e = Subject::from_toml_str(damaged, Path::new("cut.toml")).unwrap_err();
     assert!(e.to_string().contains("cut.toml"), "{e}");
@@ -217,10 +232,14 @@ fn bad_subjects_and_trials_are_named_errors() {
     let gt = walk.markers.index_of("GT").unwrap();
     for t in 0..walk.n_frames() {
         if let Some(p) = walk.markers.get(t, gt) {
-            walk.markers.set(t, gt, Some(p + Vector3::new(0.0, 0.0, 0.02)));
+            walk.markers
+                .set(t, gt, Some(p + Vector3::new(0.0, 0.0, 0.02)));
         }
     }
     let e = fit_with_subject(&walk, &m, &subject, &SubjectFitOptions::default()).unwrap_err();
-    assert!(e.to_string().contains("thigh") && e.to_string().contains("GT"), "{e}");
+    assert!(
+        e.to_string().contains("thigh") && e.to_string().contains("GT"),
+        "{e}"
+    );
     let _ = Matrix3::<f64>::identity();
 }

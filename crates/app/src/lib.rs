@@ -7,6 +7,6 @@
 //! these.
 
 pub mod batch;
-pub mod visit;
 pub mod dynamics;
 pub mod pipeline;
+pub mod visit;

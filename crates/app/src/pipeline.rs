@@ -430,7 +430,13 @@ fn fit_with_subject_file(
     model: &Model,
     trial: &mut Trial,
     notes: &mut Vec<String>,
-) -> Result<(linkfit_core::estimate::Fit, linkfit_core::subject::SubjectUse), PipelineError> {
+) -> Result<
+    (
+        linkfit_core::estimate::Fit,
+        linkfit_core::subject::SubjectUse,
+    ),
+    PipelineError,
+> {
     use linkfit_core::subject::{fit_with_subject, landmark_calibration, SubjectFitOptions};
     let subject = linkfit_data::subject::Subject::load(Path::new(path))?;
     subject.check(model, Path::new(path))?;

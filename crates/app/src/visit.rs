@@ -8,7 +8,7 @@
 use std::path::Path;
 
 use linkfit_core::condition::ConditionOptions;
-use linkfit_core::subject::{calibrate, Calibrated, CalibrateOptions, FunctionalTrial, Subject};
+use linkfit_core::subject::{calibrate, CalibrateOptions, Calibrated, FunctionalTrial, Subject};
 use linkfit_data::model::{labels::LabelMap, FrameChoice};
 use linkfit_data::trial::Trial;
 

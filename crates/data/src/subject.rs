@@ -363,7 +363,10 @@ impl Subject {
         for (i, s) in self.segments.iter().enumerate() {
             let what = format!("segment {}", s.name);
             let Some(ms) = model.segments.iter().find(|m| m.name == s.name) else {
-                return Err(bad(what, format!("model {} has no such segment", model.name)));
+                return Err(bad(
+                    what,
+                    format!("model {} has no such segment", model.name),
+                ));
             };
             if self.segments[..i].iter().any(|o| o.name == s.name) {
                 return Err(bad(what, "listed twice".into()));

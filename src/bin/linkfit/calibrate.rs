@@ -146,8 +146,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 a[0],
                 a[1],
                 a[2],
-                w.could_move_m
-                    .map_or(String::new(), |m| format!(", could move {:.1} cm", m * 100.0)),
+                w.could_move_m.map_or(String::new(), |m| format!(
+                    ", could move {:.1} cm",
+                    m * 100.0
+                )),
                 w.fixed_by
             );
         }

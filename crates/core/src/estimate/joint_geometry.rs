@@ -62,6 +62,20 @@ pub fn joint_geometry(
     tentative: &TentativeFrames,
     opts: &FitOptions,
 ) -> Result<(Vec<JointSolution>, Vec<Warning>), FitError> {
+    joint_geometry_with_sums(trial, model, tentative, opts).map(|(s, w, _)| (s, w))
+}
+
+/// Step 2's result with each joint's Eq.-3 sums: solutions, warnings, sums (model order).
+pub type GeometryWithSums = (Vec<JointSolution>, Vec<Warning>, Vec<JointAccumulator>);
+
+/// [`joint_geometry`], with each joint's Eq.-3 sums (model order) for callers that need more
+/// of them than the solution (a centre's uncertainty, a combination with a prior).
+pub fn joint_geometry_with_sums(
+    trial: &Trial,
+    model: &Model,
+    tentative: &TentativeFrames,
+    opts: &FitOptions,
+) -> Result<GeometryWithSums, FitError> {
     let accumulate = |j: &Joint| {
         let (parent, child) = (&tentative.segments[j.parent], &tentative.segments[j.child]);
         match pinned_centre(trial, model, j) {
@@ -97,7 +111,11 @@ pub fn joint_geometry(
         warnings.extend(solution_warnings(model, j, &sol, opts));
         solutions.push(sol);
     }
-    Ok((solutions, warnings))
+    Ok((
+        solutions,
+        warnings,
+        accs.into_iter().map(|(_, a)| a).collect(),
+    ))
 }
 
 /// The centre of a joint that is a point of its child's triad (`joint(NAME)`, a regression's

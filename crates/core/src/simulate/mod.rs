@@ -349,7 +349,12 @@ fn motion_angles(motion: Motion, t: f64, duration: f64, cycle_s: f64) -> [[f64; 
     let u = if duration > 0.0 { t / duration } else { 0.0 };
     match motion {
         Motion::Walk => angles(tau * t / cycle_s),
-        Motion::Static => [[0.0; 3], [0.0, 0.0, d(3.0)], [0.0, 0.0, -d(4.0)], [0.0, 0.0, d(2.0)]],
+        Motion::Static => [
+            [0.0; 3],
+            [0.0, 0.0, d(3.0)],
+            [0.0, 0.0, -d(4.0)],
+            [0.0, 0.0, d(2.0)],
+        ],
         Motion::HipStar => {
             let rot = d(5.0) * (tau * 3.0 * u).sin();
             let hip = if u < 0.8 {
@@ -658,7 +663,11 @@ pub fn simulate(opts: &SimOptions) -> Result<Simulation, SimError> {
     let mut trial = Trial::from_markers(markers, opts.rate_hz);
     trial.source = match opts.motion {
         Motion::Walk => format!("simulated paper-right-leg (seed {})", opts.seed),
-        m => format!("simulated paper-right-leg {} (seed {})", m.as_str(), opts.seed),
+        m => format!(
+            "simulated paper-right-leg {} (seed {})",
+            m.as_str(),
+            opts.seed
+        ),
     };
 
     let segment_lengths = vec![

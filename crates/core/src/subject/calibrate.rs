@@ -32,6 +32,7 @@ use crate::estimate::accumulator::Vector6;
 use crate::estimate::anatomy::{anatomical_kinematics, AnatomyOptions};
 use crate::estimate::calibration::{calibrate as calibrate_static, CalibrationOptions};
 use crate::estimate::euler::{EulerAngles, Sequence};
+use crate::estimate::frames::SegmentFrames;
 use crate::estimate::joint_geometry::accumulate_joint;
 use crate::estimate::joints::{solve_joint, FreeDirectionFix};
 use crate::estimate::options::FitOptions;
@@ -41,7 +42,6 @@ use linkfit_data::subject::{
     FunctionalUsed, RangeOfMotion, RegressionCentre, Subject, SubjectAxis, SubjectJoint,
     SubjectSegment, TrialUsed, Uncertainty, WeakDirection, SUBJECT_FORMAT, SUBJECT_VERSION,
 };
-use crate::estimate::frames::SegmentFrames;
 use linkfit_data::trial::Trial;
 
 /// A functional trial (labels already the model's names) and the joints it calibrates.
@@ -147,8 +147,8 @@ pub fn calibrate(
     };
     let mut segments: Vec<SubjectSegment> = Vec::new();
     for s in 0..model.segments.len() {
-        let from_static =
-            static_trial.and_then(|st| reference_from(st, model, s, opts.frames, static_cal.as_ref()));
+        let from_static = static_trial
+            .and_then(|st| reference_from(st, model, s, opts.frames, static_cal.as_ref()));
         let seg = from_static.or_else(|| {
             functional
                 .iter()
@@ -279,7 +279,10 @@ fn calibrate_joint(
     let small: Vec<(&'static str, f64)> = [
         ("flexion/extension (sagittal plane)", range.flexion_deg),
         ("ab/adduction (frontal plane)", range.abduction_deg),
-        ("internal/external rotation (transverse plane)", range.rotation_deg),
+        (
+            "internal/external rotation (transverse plane)",
+            range.rotation_deg,
+        ),
     ]
     .into_iter()
     .filter(|(_, r)| *r < opts.min_range_deg)
@@ -306,10 +309,7 @@ fn calibrate_joint(
             directions: weak.len(),
             source_name: src.clone(),
             joint: mj.name.clone(),
-            planes: small
-                .iter()
-                .map(|(p, r)| format!("{p} {r:.1}°"))
-                .collect(),
+            planes: small.iter().map(|(p, r)| format!("{p} {r:.1}°")).collect(),
             fixed_by: weak[0].fixed_by.clone(),
             could_move_m: weak[0].could_move_m,
         });
@@ -387,7 +387,7 @@ fn range_of_motion(
     centre: (&Vector3<f64>, &Vector3<f64>),
     frames: (&SegmentFrames, &SegmentFrames),
     axis: Option<(&Vector3<f64>, &Vector3<f64>)>,
-) -> (RangeOfMotion, Option<((f64, f64), (f64, f64))>) {
+) -> (RangeOfMotion, Option<Crosstalk>) {
     if let Some(r) = anatomical_range(trial, model, subject, j, centre, axis) {
         return r;
     }
@@ -413,6 +413,10 @@ fn range_of_motion(
         None,
     )
 }
+
+/// Cross-talk `((r, ab/adduction range °) anatomical, (r, range) functional)`, see
+/// [`crosstalk`].
+type Crosstalk = ((f64, f64), (f64, f64));
 
 /// Pearson's correlation of two series; `None` when either is constant or they are short.
 fn correlation(a: &[f64], b: &[f64]) -> Option<f64> {
@@ -444,7 +448,7 @@ fn crosstalk(
     anat: (&SegmentFrames, &SegmentFrames),
     tech: (&SegmentFrames, &SegmentFrames),
     axis: (&Vector3<f64>, &Vector3<f64>),
-) -> Option<((f64, f64), (f64, f64))> {
+) -> Option<Crosstalk> {
     let mut flex = [Vec::new(), Vec::new()];
     let mut abd = [Vec::new(), Vec::new()];
     // The anatomical frame with its z along `a` (global), its y the part of its own y
@@ -499,10 +503,11 @@ fn anatomical_range(
     j: usize,
     centre: (&Vector3<f64>, &Vector3<f64>),
     axis: Option<(&Vector3<f64>, &Vector3<f64>)>,
-) -> Option<(RangeOfMotion, Option<((f64, f64), (f64, f64))>)> {
+) -> Option<(RangeOfMotion, Option<Crosstalk>)> {
     let (r_parent, r_child) = centre;
     let mj = &model.joints[j];
-    if model.segments[mj.parent].anatomical.is_none() || model.segments[mj.child].anatomical.is_none()
+    if model.segments[mj.parent].anatomical.is_none()
+        || model.segments[mj.child].anatomical.is_none()
     {
         return None;
     }

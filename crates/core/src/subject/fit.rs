@@ -28,11 +28,13 @@ use crate::estimate::accumulator::{Matrix6, Vector6};
 use crate::estimate::calibration::{CalibrationOptions, Reconstruction};
 use crate::estimate::fit::{fit_from_geometry, Fit};
 use crate::estimate::frames::SegmentFrames;
-use crate::estimate::joint_geometry::{accumulate_joint, joint_geometry};
+use crate::estimate::joint_geometry::joint_geometry_with_sums;
 use crate::estimate::joints::JointSolution;
 use crate::estimate::options::FitOptions;
 use crate::estimate::resolve::{check_markers, check_structure, resolve_segment};
-use crate::estimate::tentative::{check_estimated, check_trial, TentativeFrameDef, TentativeFrames};
+use crate::estimate::tentative::{
+    check_estimated, check_trial, TentativeFrameDef, TentativeFrames,
+};
 use linkfit_data::model::Model;
 use linkfit_data::subject::Subject;
 use linkfit_data::trial::Trial;
@@ -190,8 +192,11 @@ pub fn fit_with_subject(
     subject.check(model, Path::new(&opts.source))?;
     check_trial(trial)?;
     check_structure(trial, model)?;
-    let calibrated: Vec<Option<&linkfit_data::subject::SubjectJoint>> =
-        model.joints.iter().map(|j| subject.joint(&j.name)).collect();
+    let calibrated: Vec<Option<&linkfit_data::subject::SubjectJoint>> = model
+        .joints
+        .iter()
+        .map(|j| subject.joint(&j.name))
+        .collect();
     let framed: Vec<bool> = (0..model.segments.len())
         .map(|s| {
             model
@@ -252,17 +257,16 @@ pub fn fit_with_subject(
         methods: defs.iter().map(TentativeFrameDef::method).collect(),
         warnings,
     };
-    let (mut solutions, mut joint_warnings) =
-        joint_geometry(trial, model, &tentative, &opts.fit)?;
+    let (mut solutions, mut joint_warnings, sums) =
+        joint_geometry_with_sums(trial, model, &tentative, &opts.fit)?;
     let mut joint_sources = Vec::new();
     for (ji, (j, cal)) in model.joints.iter().zip(&calibrated).enumerate() {
-        let (pf, cf) = (&tentative.segments[j.parent], &tentative.segments[j.child]);
         let own = &solutions[ji];
+        let acc = &sums[ji];
         let Some(cal) = cal else {
             // This trial's Step 2 (or a regression pinned for the frames).
-            let acc = accumulate_joint(trial, pf, cf, None);
             let x = stack(&own.r_parent, &own.r_child);
-            let (sd, axes) = principal(&covariance(&acc, &x));
+            let (sd, axes) = principal(&covariance(acc, &x));
             joint_sources.push(JointSource {
                 joint: j.name.clone(),
                 source: if own.centre_given {
@@ -281,13 +285,12 @@ pub fn fit_with_subject(
             });
             continue;
         };
-        let acc = accumulate_joint(trial, pf, cf, None);
         let x_own = stack(&own.r_parent, &own.r_child);
         let x0 = stack(&v3(&cal.centre_parent_m), &v3(&cal.centre_child_m));
         let p = Matrix6::from_fn(|r, c| cal.uncertainty.covariance_m2[r][c]);
         let (x, cov, source) = if opts.refit {
-            let s2 = residual_variance(&acc, &x_own);
-            let (x, cov) = combine(&acc, s2, &x0, &p);
+            let s2 = residual_variance(acc, &x_own);
+            let (x, cov) = combine(acc, s2, &x0, &p);
             (
                 x,
                 cov,
@@ -297,9 +300,14 @@ pub fn fit_with_subject(
                 ),
             )
         } else {
-            (x0, p, format!("subject file (functional trial {})", cal.trial))
+            (
+                x0,
+                p,
+                format!("subject file (functional trial {})", cal.trial),
+            )
         };
-        let weak_alone = own.weak.len() + own.undetermined.as_ref().map_or(0, |u| u.axes_parent.len());
+        let weak_alone =
+            own.weak.len() + own.undetermined.as_ref().map_or(0, |u| u.axes_parent.len());
         let r_parent = Vector3::new(x[0], x[1], x[2]);
         let r_child = Vector3::new(x[3], x[4], x[5]);
         let alone = TrialAlone {
@@ -330,13 +338,24 @@ pub fn fit_with_subject(
         };
         joint_warnings.retain(|w| w.joint() != Some(j.name.as_str()));
     }
-    let fit = fit_from_geometry(trial, model, tentative, solutions, joint_warnings, &opts.fit);
+    let fit = fit_from_geometry(
+        trial,
+        model,
+        tentative,
+        solutions,
+        joint_warnings,
+        &opts.fit,
+    );
     Ok(SubjectFit {
         fit,
         usage: SubjectUse {
             subject: opts.source.clone(),
             static_trial: subject.static_trial.as_ref().map(|s| s.source.clone()),
-            functional_trials: subject.functional.iter().map(|f| f.source.clone()).collect(),
+            functional_trials: subject
+                .functional
+                .iter()
+                .map(|f| f.source.clone())
+                .collect(),
             refit: opts.refit,
             segments: seg_sources,
             joints: joint_sources,

@@ -35,7 +35,7 @@ pub mod sara;
 pub mod technical;
 pub mod uncertainty;
 
-pub use calibrate::{calibrate, Calibrated, CalibrateOptions, FunctionalTrial};
+pub use calibrate::{calibrate, CalibrateOptions, Calibrated, FunctionalTrial};
 pub use fit::{fit_with_subject, SubjectFit, SubjectFitOptions, SubjectUse};
 pub use linkfit_data::subject::*;
 pub use technical::landmark_calibration;
@@ -90,7 +90,11 @@ impl std::fmt::Display for SubjectWarning {
                     write!(f, ", fixed by the {fixed_by}")?;
                 }
                 if !planes.is_empty() {
-                    write!(f, "; the trial moved the joint little in: {}", planes.join(", "))?;
+                    write!(
+                        f,
+                        "; the trial moved the joint little in: {}",
+                        planes.join(", ")
+                    )?;
                 }
                 write!(
                     f,
@@ -126,7 +130,9 @@ pub enum CalibrateError {
         joints: String,
     },
     /// Two functional trials calibrate the same joint.
-    #[error("joint {joint} is calibrated by two functional trials, {first} and {second}: give one")]
+    #[error(
+        "joint {joint} is calibrated by two functional trials, {first} and {second}: give one"
+    )]
     JointTwice {
         /// The joint.
         joint: String,

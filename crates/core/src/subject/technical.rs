@@ -65,7 +65,10 @@ pub(crate) fn frame_def(
                         .join(", "),
                 });
             }
-            Ok(TentativeFrameDef::cluster(ClusterReference { markers, shape }))
+            Ok(TentativeFrameDef::cluster(ClusterReference {
+                markers,
+                shape,
+            }))
         }
     }
 }

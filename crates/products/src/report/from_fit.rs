@@ -64,7 +64,11 @@ impl ReportData {
                     .static_trial
                     .iter()
                     .map(|s| format!("static: {s}"))
-                    .chain(c.functional_trials.iter().map(|s| format!("functional: {s}")))
+                    .chain(
+                        c.functional_trials
+                            .iter()
+                            .map(|s| format!("functional: {s}")),
+                    )
                     .collect(),
                 joints: c
                     .joints
