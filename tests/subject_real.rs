@@ -14,7 +14,6 @@ mod common;
 use common::need::data_dir;
 use linkfit::pipeline::{run, FitRequest};
 use linkfit::visit::{run_calibrate, write_subject, CalibrateRequest, FunctionalSpec};
-use nalgebra::Vector3;
 use std::path::{Path, PathBuf};
 
 fn model_file(name: &str) -> String {
@@ -132,7 +131,6 @@ fn btk_functional_visit_calibrates_the_left_hip_for_the_walk() {
         && j["source"].as_str().unwrap().starts_with("subject file")
         && j["uncertainty_sd_mm"].as_array().unwrap().len() == 3));
     let _ = std::fs::remove_dir_all(&out);
-    let _ = Vector3::<f64>::zeros();
 }
 
 #[test]

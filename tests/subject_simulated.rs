@@ -15,7 +15,7 @@ use linkfit::subject::{
     calibrate, fit_with_subject, CalibrateError, CalibrateOptions, FunctionalTrial, Subject,
     SubjectFitOptions,
 };
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
 use std::path::Path;
 
 fn model() -> Model {
@@ -133,7 +133,6 @@ fn rigid_visit_recovers_the_hip_centre_and_the_knee_axis() {
     assert!(ca > 0.9 && ra > 10.0, "{axis:?}");
     assert!(cf.abs() < 1e-6 && rf < 1e-6, "{axis:?}");
     let thigh = &fitted.fit.segments[1].link;
-    let shank = &fitted.fit.segments[2].link;
     let kc = &fitted.fit.joints[1];
     for t in (0..v.walk.trial.n_frames()).step_by(97) {
         let (_, a_thigh) = v.walk.truth.pose(1, t).unwrap();
@@ -142,7 +141,6 @@ fn rigid_visit_recovers_the_hip_centre_and_the_knee_axis() {
         let fitted_axis: Vector3<f64> = a_u * Vector3::from(axis.axis_parent);
         let ang = fitted_axis.dot(&true_axis).abs().clamp(-1.0, 1.0).acos();
         assert!(ang < 1e-6, "frame {t}: knee axis {ang} rad off");
-        let _ = shank;
         // The knee centre lies on the true axis through the true centre.
         let c = kc.centres[t].unwrap();
         let truth = Vector3::from(v.walk.truth.joints[1].centre_m[t]);
@@ -158,7 +156,6 @@ fn rigid_visit_recovers_the_hip_centre_and_the_knee_axis() {
 #[test]
 fn with_noise_or_skin_artefact_the_subject_file_beats_the_walk_alone() {
     let m = model();
-    let mut rows = Vec::new();
     for (noise, artefact) in [(0.001, 0.0), (0.0, 0.01)] {
         for seed in 1..=4 {
             let v = visit(seed, noise, artefact);
@@ -174,11 +171,9 @@ fn with_noise_or_skin_artefact_the_subject_file_beats_the_walk_alone() {
                 e_with * 1e3,
                 e_alone * 1e3
             );
-            rows.push((noise, artefact, e_with, e_alone));
             assert!(e_with < e_alone, "seed {seed}: {e_with} vs {e_alone}");
         }
     }
-    let _ = rows;
 }
 
 #[test]
@@ -241,5 +236,4 @@ fn bad_subjects_and_trials_are_named_errors() {
         e.to_string().contains("thigh") && e.to_string().contains("GT"),
         "{e}"
     );
-    let _ = Matrix3::<f64>::identity();
 }

@@ -268,7 +268,7 @@ pub enum SubjectError {
         found: u32,
     },
     /// The file was made for another model.
-    #[error("{}: the subject file was calibrated with model {file_model}, not {model}; calibrate the subject with --model {model}, or fit with --model {file_model}", path.display())]
+    #[error("{}: the subject file was calibrated with model {file_model}, not {model}; calibrate the subject with model {model}, or fit with model {file_model}", path.display())]
     OtherModel {
         /// The file.
         path: std::path::PathBuf,

@@ -223,7 +223,7 @@ fn calibrate_joint(
             });
         };
         if seg.frame == FrameChoice::Cluster {
-            check_cluster(trial, subject, seg, &opts.clusters)?;
+            check_cluster(trial, seg, &opts.clusters)?;
         }
         frames.push(frame_def(trial, model, s, seg)?.frames(trial));
     }
@@ -316,7 +316,7 @@ fn calibrate_joint(
     }
     let cov = covariance(&acc, &x);
     let (sd, axes) = principal(&cov);
-    let regressions = regression_centres(trial, model, subject, j, pf, &sol.r_parent);
+    let regressions = regression_centres(trial, model, j, pf, &sol.r_parent);
     Ok(SubjectJoint {
         name: mj.name.clone(),
         parent: model.segments[mj.parent].name.clone(),
@@ -583,9 +583,8 @@ fn anatomical_range(
 fn regression_centres(
     trial: &Trial,
     model: &Model,
-    _subject: &Subject,
     j: usize,
-    pf: &crate::estimate::frames::SegmentFrames,
+    pf: &SegmentFrames,
     r_parent: &Vector3<f64>,
 ) -> Vec<RegressionCentre> {
     let mj = &model.joints[j];

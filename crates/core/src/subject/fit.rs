@@ -227,7 +227,7 @@ pub fn fit_with_subject(
                 ));
             };
             if ss.frame == linkfit_data::model::FrameChoice::Cluster {
-                check_cluster(trial, subject, ss, &opts.clusters)?;
+                check_cluster(trial, ss, &opts.clusters)?;
             }
             defs.push(frame_def(trial, model, s, ss)?);
             seg_sources.push(SegmentSource {

@@ -109,7 +109,7 @@ impl std::fmt::Display for SubjectWarning {
 #[derive(Debug, thiserror::Error)]
 pub enum CalibrateError {
     /// Neither a static nor a functional trial.
-    #[error("nothing to calibrate: give a static trial (--static) and/or functional trials (--functional JOINT=FILE)")]
+    #[error("nothing to calibrate: give a static trial and/or functional trials, each naming the joints it calibrates")]
     NothingToCalibrate,
     /// A functional trial calibrates no joint.
     #[error("{source_name}: a functional trial must name the joints it calibrates (JOINT=FILE)")]

@@ -106,7 +106,6 @@ pub fn landmark_calibration(subject: &Subject) -> StaticCalibration {
 /// (the static calibration's check).
 pub(crate) fn check_cluster(
     trial: &Trial,
-    subject: &Subject,
     seg: &SubjectSegment,
     opts: &CalibrationOptions,
 ) -> Result<(), CalibrateError> {
@@ -134,7 +133,6 @@ pub(crate) fn check_cluster(
                 .map(|i| (i, v3(&p.position_m), p.name.as_str()))
         })
         .collect();
-    let _ = subject;
     cal.check_distances(trial, &sc, &present, opts, &trial.source_name())
         .map_err(CalibrateError::from)
 }
