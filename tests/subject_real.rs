@@ -252,3 +252,31 @@ fn sample_26_static_only_subject_gives_the_static_paths_angles() {
     assert!(compared > 1000);
     let _ = std::fs::remove_dir_all(&out);
 }
+
+#[test]
+fn qualisys_walk_hip_follows_the_regression_along_its_weak_direction() {
+    let Some(q) = common::need::data_file("ezc3d-testFiles/Qualisys.c3d") else {
+        return;
+    };
+    let req = FitRequest::new(q.display().to_string(), "paper-right-leg-cluster");
+    let alone = run(&req).unwrap();
+    let prior = run(&FitRequest {
+        regression_prior: true,
+        ..req.clone()
+    })
+    .unwrap();
+    let reg = |f: &linkfit::pipeline::FittedTrial| {
+        f.kinematics.as_ref().unwrap().regressions[0].distance_m
+    };
+    let (d_alone, d_prior) = (reg(&alone), reg(&prior));
+    eprintln!(
+        "Qualisys: hip centre {:.1} mm from Harrington alone, {:.1} mm with the regression prior",
+        d_alone * 1e3,
+        d_prior * 1e3
+    );
+    assert!(alone.fit.warnings.iter().any(|w| w.joint() == Some("hip")));
+    assert!(!prior.fit.warnings.iter().any(|w| w.joint() == Some("hip")));
+    assert!(d_prior < d_alone - 0.02, "{d_prior} vs {d_alone}");
+    let j = &prior.calibration.as_ref().unwrap().joints[0];
+    assert!(j.source.contains("harrington"), "{}", j.source);
+}

@@ -6,7 +6,8 @@
 //!   knee's SARA axis is the true hinge axis (1e-6 rad) and its centre lies on it (1e-6 m), the
 //!   position along the axis coming from the model's prior.
 //! - With 1 mm noise and with a 1 cm skin artefact, the walk fitted with the subject file has a
-//!   smaller hip-centre error than the walk fitted alone, on every seed.
+//!   smaller hip-centre error than the walk fitted alone, on every seed; with the artefact, the
+//!   walk alone with the regression as the prior of its weak direction does too.
 //! - The subject file survives its TOML round trip exactly, and bad subjects are named errors.
 
 use linkfit::model::{builtin, Model};
@@ -164,14 +165,41 @@ fn with_noise_or_skin_artefact_the_subject_file_beats_the_walk_alone() {
                 .unwrap();
             let alone = linkfit::estimate::fit(&v.walk.trial, &m, &Default::default()).unwrap();
             let (e_with, e_alone) = (hip_error(&with.fit, &v.walk), hip_error(&alone, &v.walk));
+            // The walk alone with the Harrington regression as the prior of its weak directions.
+            let empty = Subject {
+                segments: Vec::new(),
+                joints: Vec::new(),
+                functional: Vec::new(),
+                static_trial: None,
+                ..subject.clone()
+            };
+            let prior = fit_with_subject(
+                &v.walk.trial,
+                &m,
+                &empty,
+                &SubjectFitOptions {
+                    regression_prior: true,
+                    ..SubjectFitOptions::default()
+                },
+            )
+            .unwrap();
+            let e_prior = hip_error(&prior.fit, &v.walk);
             eprintln!(
-                "noise {:.0} mm, artefact {:.0} mm, seed {seed}: hip-centre RMS error {:.2} mm with the subject file, {:.2} mm walk alone",
+                "noise {:.0} mm, artefact {:.0} mm, seed {seed}: hip-centre RMS error {:.2} mm with the subject file, {:.2} mm walk alone, {:.2} mm walk alone with the regression prior ({})",
                 noise * 1e3,
                 artefact * 1e3,
                 e_with * 1e3,
-                e_alone * 1e3
+                e_alone * 1e3,
+                e_prior * 1e3,
+                prior.usage.joints[0].source
             );
             assert!(e_with < e_alone, "seed {seed}: {e_with} vs {e_alone}");
+            if artefact > 0.0 {
+                // The artefact leaves the walk's hip weak: the regression prior then helps (the
+                // simulated hip is Harrington's in the bone frame, about 1 cm from the
+                // regression's own frame).
+                assert!(e_prior < e_alone, "seed {seed}: {e_prior} vs {e_alone}");
+            }
         }
     }
 }

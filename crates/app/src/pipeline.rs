@@ -315,7 +315,12 @@ pub fn run_trial_with(
     };
     let (chain_fit, calibration) = match &req.subject {
         Some(path) => {
-            let (fit, usage) = fit_with_subject_file(req, path, &model, &mut trial, &mut notes)?;
+            let (fit, usage) =
+                fit_with_subject_file(req, Some(path), &model, &mut trial, &mut notes)?;
+            (fit, Some(usage))
+        }
+        None if req.regression_prior => {
+            let (fit, usage) = fit_with_subject_file(req, None, &model, &mut trial, &mut notes)?;
             (fit, Some(usage))
         }
         None => (linkfit_core::estimate::fit(&trial, &model, &opts)?, None),
@@ -424,9 +429,11 @@ pub fn run_trial_with(
 /// The fit of `trial` with the subject file `path`: its landmarks reconstructed from the file
 /// (after its clusters are checked against the file's), then Steps 1–2 with the file's geometry
 /// ([`linkfit_core::subject::fit_with_subject`]); notes say where each centre came from.
+/// Without a subject file (`path` `None`, for the regression prior alone) the subject is empty:
+/// nothing calibrated, every segment framed and every joint solved by this trial.
 fn fit_with_subject_file(
     req: &FitRequest,
-    path: &str,
+    path: Option<&str>,
     model: &Model,
     trial: &mut Trial,
     notes: &mut Vec<String>,
@@ -438,8 +445,24 @@ fn fit_with_subject_file(
     PipelineError,
 > {
     use linkfit_core::subject::{fit_with_subject, landmark_calibration, SubjectFitOptions};
-    let subject = linkfit_data::subject::Subject::load(Path::new(path))?;
-    subject.check(model, Path::new(path))?;
+    let subject = match path {
+        Some(path) => {
+            let s = linkfit_data::subject::Subject::load(Path::new(path))?;
+            s.check(model, Path::new(path))?;
+            s
+        }
+        None => linkfit_data::subject::Subject {
+            format: linkfit_data::subject::SUBJECT_FORMAT.into(),
+            version: linkfit_data::subject::SUBJECT_VERSION,
+            linkfit_version: env!("CARGO_PKG_VERSION").into(),
+            model: model.name.clone(),
+            static_trial: None,
+            functional: Vec::new(),
+            segments: Vec::new(),
+            joints: Vec::new(),
+        },
+    };
+    let path = path.unwrap_or("no subject file");
     let mut copts = CalibrationOptions::default();
     if let Some(t) = req.cluster_tolerance_m {
         copts.max_distance_change_m = t;
@@ -452,6 +475,7 @@ fn fit_with_subject_file(
             ..FitOptions::default()
         },
         refit: req.refit,
+        regression_prior: req.regression_prior,
         clusters: copts,
         source: path.to_string(),
     };

@@ -115,6 +115,10 @@ pub struct FitRequest {
     /// values as the prior (`--refit`).
     #[serde(default)]
     pub refit: bool,
+    /// Combine a weakly determined Step 2 with the model's hip regression, weighted by their
+    /// uncertainties (`--regression-prior`).
+    #[serde(default)]
+    pub regression_prior: bool,
 }
 
 /// The frame in which `dynamics.csv` resolves joint forces and moments (`--moments-in`).
@@ -203,6 +207,7 @@ impl FitRequest {
             dynamics: None,
             subject: None,
             refit: false,
+            regression_prior: false,
         }
     }
 

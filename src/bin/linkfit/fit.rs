@@ -85,6 +85,11 @@ pub struct Args {
     /// as the prior, weighted by their uncertainties.
     #[arg(long, requires = "subject")]
     pub refit: bool,
+    /// Combine a weakly determined Step 2 of a joint with the model's hip regression, weighted
+    /// by their uncertainties (the trial's from its residual and conditioning, the regression's
+    /// 1 cm per axis): the weak directions follow the regression, the others the trial.
+    #[arg(long)]
+    pub regression_prior: bool,
     /// With --static: how much (mm) a cluster may differ from the static trial (distance between
     /// two of its markers, one marker's fit residual) before the fit refuses. Default 10 mm.
     #[arg(long, value_name = "MM")]
@@ -283,6 +288,7 @@ fn request(args: &Args, trial: &Path) -> FitRequest {
         dynamics: args.dynamics.request(),
         subject: args.subject.as_deref().map(|p| p.display().to_string()),
         refit: args.refit,
+        regression_prior: args.regression_prior,
     }
 }
 

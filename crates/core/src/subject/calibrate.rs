@@ -26,7 +26,7 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::sara::sara_axis;
 use super::technical::{check_cluster, frame_def, landmark_calibration, reference_from};
-use super::uncertainty::{covariance, principal};
+use super::uncertainty::{correlation_inflation, covariance, principal};
 use super::{CalibrateError, SubjectWarning};
 use crate::estimate::accumulator::Vector6;
 use crate::estimate::anatomy::{anatomical_kinematics, AnatomyOptions};
@@ -314,7 +314,7 @@ fn calibrate_joint(
             could_move_m: weak[0].could_move_m,
         });
     }
-    let cov = covariance(&acc, &x);
+    let cov = covariance(&acc, &x, correlation_inflation(pf, cf, &x));
     let (sd, axes) = principal(&cov);
     let regressions = regression_centres(trial, model, j, pf, &sol.r_parent);
     Ok(SubjectJoint {

@@ -22,7 +22,9 @@ use nalgebra::Vector3;
 use rayon::prelude::*;
 
 use super::technical::{check_cluster, frame_def};
-use super::uncertainty::{combine, covariance, principal, residual_variance};
+use super::uncertainty::{
+    combine, correlation_inflation, covariance, principal, residual_variance, PRIOR_SD_M,
+};
 use super::CalibrateError;
 use crate::estimate::accumulator::{Matrix6, Vector6};
 use crate::estimate::calibration::{CalibrationOptions, Reconstruction};
@@ -47,6 +49,12 @@ pub struct SubjectFitOptions {
     pub fit: FitOptions,
     /// Refine the calibrated centres with this trial's Eq. 3, the subject's as the prior.
     pub refit: bool,
+    /// For a joint the subject does not calibrate whose centre this trial determines weakly
+    /// along some direction and whose model names a hip regression: combine this trial's Eq. 3
+    /// with the regression's centre, of standard deviation [`super::uncertainty::PRIOR_SD_M`]
+    /// per axis (Harrington et al. 2007's errors are about 1 cm), so that the weak directions
+    /// follow the regression and the others the trial.
+    pub regression_prior: bool,
     /// Cluster tolerances (this trial's clusters against the subject's reference shapes).
     pub clusters: CalibrationOptions,
     /// Names the subject file in errors.
@@ -58,6 +66,7 @@ impl Default for SubjectFitOptions {
         SubjectFitOptions {
             fit: FitOptions::default(),
             refit: false,
+            regression_prior: false,
             clusters: CalibrationOptions::default(),
             source: "the subject file".into(),
         }
@@ -263,10 +272,59 @@ pub fn fit_with_subject(
     for (ji, (j, cal)) in model.joints.iter().zip(&calibrated).enumerate() {
         let own = &solutions[ji];
         let acc = &sums[ji];
+        let (pf, cf) = (&tentative.segments[j.parent], &tentative.segments[j.child]);
+        let inflation = correlation_inflation(pf, cf, &stack(&own.r_parent, &own.r_child));
         let Some(cal) = cal else {
+            let weak =
+                own.weak.len() + own.undetermined.as_ref().map_or(0, |u| u.axes_parent.len());
+            if opts.regression_prior && weak > 0 && !own.centre_given {
+                if let Some((x0, method)) = regression_prior(trial, model, ji, &tentative) {
+                    let x_own = stack(&own.r_parent, &own.r_child);
+                    let s2 = residual_variance(acc, &x_own) * inflation;
+                    let p = Matrix6::identity() * (PRIOR_SD_M * PRIOR_SD_M);
+                    let (x, cov) = combine(acc, s2, &x0, &p);
+                    let r_parent = Vector3::new(x[0], x[1], x[2]);
+                    let (sd, axes) = principal(&cov);
+                    joint_sources.push(JointSource {
+                        joint: j.name.clone(),
+                        source: format!(
+                            "this trial's Step 2 combined with the {method} regression ({weak} weak direction(s))"
+                        ),
+                        centre_parent_m: arr(&r_parent),
+                        uncertainty_sd_mm: sd.map(|s| s * 1e3),
+                        uncertainty_axes_parent: axes.map(|a| arr(&a)),
+                        this_trial_alone: Some(TrialAlone {
+                            centre_parent_m: arr(&own.r_parent),
+                            distance_m: (own.r_parent - r_parent).norm(),
+                            weak_directions: weak,
+                            residual_rms_m: own.residual_rms_m,
+                        }),
+                    });
+                    solutions[ji] = JointSolution {
+                        r_parent,
+                        r_child: Vector3::new(x[3], x[4], x[5]),
+                        residual_rms_m: acc.mean_square_residual(&x).sqrt(),
+                        singular_values: own.singular_values,
+                        condition: own.condition,
+                        frames_used: acc.n,
+                        undetermined: None,
+                        weak: Vec::new(),
+                        centre_given: false,
+                    };
+                    joint_warnings.retain(|w| {
+                        !(w.joint() == Some(j.name.as_str())
+                            && matches!(
+                                w,
+                                crate::estimate::Warning::WeaklyDetermined { .. }
+                                    | crate::estimate::Warning::Undetermined { .. }
+                            ))
+                    });
+                    continue;
+                }
+            }
             // This trial's Step 2 (or a regression pinned for the frames).
             let x = stack(&own.r_parent, &own.r_child);
-            let (sd, axes) = principal(&covariance(acc, &x));
+            let (sd, axes) = principal(&covariance(acc, &x, inflation));
             joint_sources.push(JointSource {
                 joint: j.name.clone(),
                 source: if own.centre_given {
@@ -289,7 +347,7 @@ pub fn fit_with_subject(
         let x0 = stack(&v3(&cal.centre_parent_m), &v3(&cal.centre_child_m));
         let p = Matrix6::from_fn(|r, c| cal.uncertainty.covariance_m2[r][c]);
         let (x, cov, source) = if opts.refit {
-            let s2 = residual_variance(acc, &x_own);
+            let s2 = residual_variance(acc, &x_own) * inflation;
             let (x, cov) = combine(acc, s2, &x0, &p);
             (
                 x,
@@ -362,4 +420,43 @@ pub fn fit_with_subject(
             landmarks: Vec::new(),
         },
     })
+}
+
+/// The centre of joint `j`'s hip regression in both tentative frames, averaged over the frames
+/// where it and both frames exist: `([r_parent; r_child], method)`. `None` without a
+/// regression or such frames.
+fn regression_prior(
+    trial: &Trial,
+    model: &Model,
+    j: usize,
+    tentative: &TentativeFrames,
+) -> Option<(Vector6, String)> {
+    let mj = &model.joints[j];
+    let reg = mj.regression.as_ref()?;
+    let p = crate::estimate::points::PointIdx::resolve_in(
+        &linkfit_data::model::Point::Joint(mj.name.clone()),
+        trial,
+        model,
+    )
+    .ok()?;
+    let n = trial.markers.n_markers();
+    let raw = trial.markers.raw_metres();
+    let mut acc = crate::estimate::accumulator::JointAccumulator::default();
+    let (pf, cf) = (
+        &tentative.segments[mj.parent],
+        &tentative.segments[mj.child],
+    );
+    for (t, (u, l)) in pf.iter().zip(cf.iter()).enumerate() {
+        if let (Some(u), Some(l), Ok(c)) = (u, l, p.eval(&raw[t * n..(t + 1) * n])) {
+            acc.add_prior(u, l, &c);
+        }
+    }
+    if acc.n_prior == 0 {
+        return None;
+    }
+    let k = acc.n_prior as f64;
+    Some((
+        stack(&(acc.prior_u / k), &(acc.prior_l / k)),
+        format!("{:?}", reg.method).to_lowercase(),
+    ))
 }

@@ -9,10 +9,13 @@
 //! of `C` (3×3, the parent's technical frame), reported by its principal axes: the standard
 //! deviations along the eigenvectors.
 //!
-//! Skin-motion artefact is smooth, so successive frames' residuals are correlated and `C`
-//! understates the real uncertainty (by about the square root of the number of frames per
-//! independent sample); it still ranks directions correctly, which is what the combination
-//! needs, and [`super::calibrate`] reports the worst-case bound beside it.
+//! Skin-motion artefact is smooth, so successive frames' residuals are correlated and fewer
+//! than `n` of them are independent. [`correlation_inflation`] measures it: with `ρ` the lag-1
+//! autocorrelation of the Eq.-3 residual vectors over the trial, an AR(1) series of `n` frames
+//! carries as much information as `n (1 − ρ) / (1 + ρ)` independent ones (Bartlett 1946), so
+//! `s²` is multiplied by `(1 + ρ) / (1 − ρ)` (at least 1, at most `n`). White noise leaves it
+//! at 1; a smooth artefact at 100 or more. [`super::calibrate`] reports the worst-case bound
+//! beside it.
 //!
 //! **Combination** ([`combine`]): the trial's Eq. 3 and a prior `x₀` of covariance `P` (a
 //! subject file's centre) give the minimum of `|M x − b|² / s² + (x − x₀)ᵀ P⁻¹ (x − x₀)`:
@@ -22,6 +25,7 @@
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 
 use crate::estimate::accumulator::{JointAccumulator, Matrix6, Vector6};
+use crate::estimate::frames::SegmentFrames;
 
 /// The standard deviation (m) given to a direction of a joint centre fixed by a prior point
 /// (the midpoint of the epicondyles, of the malleoli) rather than by the data: 1 cm, the size of
@@ -51,11 +55,44 @@ pub fn residual_variance(acc: &JointAccumulator, x: &Vector6) -> f64 {
     acc.mean_square_residual(x) * n / dof
 }
 
+/// The factor `(1 + ρ) / (1 − ρ)` (within `[1, n]`) by which correlated residuals inflate the
+/// residual variance (module documentation): `ρ` the lag-1 autocorrelation of the Eq.-3
+/// residual vectors `(o_u + A_u r_un) − (o_l + A_l r_ln)` at `x` over consecutive frames where
+/// both segments have a frame.
+pub fn correlation_inflation(parent: &SegmentFrames, child: &SegmentFrames, x: &Vector6) -> f64 {
+    let (ru, rl) = (
+        Vector3::new(x[0], x[1], x[2]),
+        Vector3::new(x[3], x[4], x[5]),
+    );
+    let e: Vec<Option<Vector3<f64>>> = parent
+        .iter()
+        .zip(child.iter())
+        .map(|(u, l)| Some(u?.transform(&ru) - l?.transform(&rl)))
+        .collect();
+    let present: Vec<Vector3<f64>> = e.iter().flatten().copied().collect();
+    let n = present.len();
+    if n < 3 {
+        return 1.0;
+    }
+    let mean = present.iter().sum::<Vector3<f64>>() / n as f64;
+    let var: f64 = present.iter().map(|v| (v - mean).norm_squared()).sum();
+    let lag: f64 = e
+        .windows(2)
+        .filter_map(|w| Some((w[0]? - mean).dot(&(w[1]? - mean))))
+        .sum();
+    if !(var > 0.0) {
+        return 1.0;
+    }
+    let rho = (lag / var).clamp(-0.999_999, 0.999_999);
+    ((1.0 + rho) / (1.0 - rho)).clamp(1.0, n as f64)
+}
+
 /// The covariance (m²) of the Eq.-3 estimate `x` from the sums `acc` (module documentation):
-/// `s² N⁻¹` over the directions the data determine, [`PRIOR_SD_M`]² along the free ones.
-pub fn covariance(acc: &JointAccumulator, x: &Vector6) -> Matrix6 {
+/// `inflation · s² N⁻¹` over the directions the data determine ([`correlation_inflation`]; 1
+/// for independent residuals), [`PRIOR_SD_M`]² along the free ones.
+pub fn covariance(acc: &JointAccumulator, x: &Vector6, inflation: f64) -> Matrix6 {
     let (n_mat, _) = acc.normal_equations();
-    let s2 = residual_variance(acc, x);
+    let s2 = residual_variance(acc, x) * inflation.max(1.0);
     let (vals, vecs) = eigen6(&n_mat);
     let mut c = Matrix6::zeros();
     for k in 0..6 {
@@ -152,13 +189,13 @@ mod tests {
         let acc = acc_of(false, 1e-3);
         let sol = crate::estimate::joints::solve_joint(&acc, None, 0.05).unwrap();
         let x = Vector6::from_iterator(sol.r_parent.iter().chain(&sol.r_child).copied());
-        let (sd, _) = principal(&covariance(&acc, &x));
+        let (sd, _) = principal(&covariance(&acc, &x, 1.0));
         assert!(sd[0] < 2e-3 && sd[2] > 0.0, "{sd:?}");
         // A pure hinge about the parent's z: the free direction gets the prior's SD.
         let acc = acc_of(true, 1e-3);
         let sol = crate::estimate::joints::solve_joint(&acc, None, 0.05).unwrap();
         let x = Vector6::from_iterator(sol.r_parent.iter().chain(&sol.r_child).copied());
-        let (sd, axes) = principal(&covariance(&acc, &x));
+        let (sd, axes) = principal(&covariance(&acc, &x, 1.0));
         assert!(sd[0] > 0.5 * PRIOR_SD_M, "{sd:?}");
         assert!(axes[0].z.abs() > 0.99, "{:?}", axes[0]);
     }
