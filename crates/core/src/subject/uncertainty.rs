@@ -80,7 +80,7 @@ pub fn correlation_inflation(parent: &SegmentFrames, child: &SegmentFrames, x: &
         .windows(2)
         .filter_map(|w| Some((w[0]? - mean).dot(&(w[1]? - mean))))
         .sum();
-    if !(var > 0.0) {
+    if var.is_nan() || var <= 0.0 {
         return 1.0;
     }
     let rho = (lag / var).clamp(-0.999_999, 0.999_999);
