@@ -24,6 +24,15 @@ fn model_file(name: &str) -> String {
         .to_string()
 }
 
+/// Whether `w` says joint `joint`'s centre is weakly determined or undetermined.
+fn weak_warning(w: &linkfit::estimate::Warning, joint: &str) -> bool {
+    use linkfit::estimate::Warning;
+    matches!(
+        w,
+        Warning::WeaklyDetermined { .. } | Warning::Undetermined { .. }
+    ) && w.joint() == Some(joint)
+}
+
 fn temp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("linkfit-subject-{name}-{}", std::process::id()));
     std::fs::create_dir_all(&d).unwrap();
@@ -274,8 +283,8 @@ fn qualisys_walk_hip_follows_the_regression_along_its_weak_direction() {
         d_alone * 1e3,
         d_prior * 1e3
     );
-    assert!(alone.fit.warnings.iter().any(|w| w.joint() == Some("hip")));
-    assert!(!prior.fit.warnings.iter().any(|w| w.joint() == Some("hip")));
+    assert!(alone.fit.warnings.iter().any(|w| weak_warning(w, "hip")));
+    assert!(!prior.fit.warnings.iter().any(|w| weak_warning(w, "hip")));
     assert!(d_prior < d_alone - 0.02, "{d_prior} vs {d_alone}");
     let j = &prior.calibration.as_ref().unwrap().joints[0];
     assert!(j.source.contains("harrington"), "{}", j.source);

@@ -39,6 +39,11 @@ pub struct Fitted {
     /// What the fit took from a subject file (`--subject`): per segment, joint and landmark,
     /// where it came from, and each centre's uncertainty.
     pub calibration: Option<crate::subject::SubjectUse>,
+    /// `(file label, model marker)` for every label renamed to the model's names (by the label
+    /// map, the built-in IOR names, or a stripped `Subject:` prefix).
+    pub renamed_labels: Vec<(String, String)>,
+    /// The files read, with their size and SHA-256 (empty for a trial made in memory).
+    pub input_files: Vec<linkfit_data::InputFile>,
 }
 
 /// The other solver's result on the same trial (`--compare-solvers`).

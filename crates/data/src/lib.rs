@@ -13,12 +13,13 @@ pub mod loads;
 pub mod model;
 pub mod request;
 pub mod subject;
+pub mod suggest;
 pub mod trial;
 
 pub use model::Model;
 pub use request::{
-    AngleSequence, DynamicsRequest, FitRequest, MarkerSource, MomentFrame, PlateAssignment,
-    SolverChoice,
+    AngleSequence, DynamicsRequest, FitRequest, InputFile, MarkerSource, MomentFrame,
+    PlateAssignment, SolverChoice,
 };
 pub use subject::Subject;
 pub use trial::{Markers, Trial};
