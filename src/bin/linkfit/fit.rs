@@ -20,6 +20,7 @@ use linkfit::batch::{self, BatchOptions};
 use linkfit::estimate::FrameChoice;
 use linkfit::model::labels::LabelMap;
 use linkfit::pipeline::{AngleSequence, FitRequest, MarkerSource, SolverChoice};
+use linkfit::request::EventChoice;
 
 /// Joint-angle sequence on the command line.
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -37,6 +38,23 @@ pub enum Frames {
     Triad,
     /// Least-squares rigid fit of all the segment's markers.
     Cluster,
+}
+
+/// Where gait events come from, on the command line.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Events {
+    /// The file's events; when it has none or they make no cycle, the force platforms for the
+    /// steps on them and the kinematics for the rest; no cycles (with a note) when none of
+    /// them gives any.
+    Auto,
+    /// The file's events (C3D EVENT group, header events) only.
+    File,
+    /// The force platforms only (vertical force through --event-threshold, 20 N).
+    Plates,
+    /// The kinematics only (heel and toe relative to the pelvis, Zeni et al. 2008).
+    Kinematics,
+    /// No gait cycles.
+    None,
 }
 
 /// Solver on the command line.
@@ -136,6 +154,14 @@ pub struct Args {
     /// Inverse dynamics: --dynamics, --mass, --grf, --grf-setup, --plate, --moments-in.
     #[command(flatten)]
     pub dynamics: crate::dynamics_args::DynamicsArgs,
+    /// Where the gait events of the gait cycles (`cycles.csv`, `cycles.json`) come from. With
+    /// `file`, `plates` or `kinematics`, a trial whose events make no cycle is an error.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub events: Events,
+    /// Vertical force (N) through which a force platform's contact starts and ends, for gait
+    /// events from the plates (default 20 N).
+    #[arg(long, value_name = "N")]
+    pub event_threshold: Option<f64>,
     /// Also write `OUT/report.html`, the self-contained HTML report.
     #[arg(long)]
     pub report: bool,
@@ -251,6 +277,9 @@ fn run_single(
             linkfit::output::dynamics::dynamics_text(&fitted.model, d, &fitted.fit)
         );
     }
+    if let Some(c) = &fitted.cycles {
+        print!("{}", linkfit::output::cycles::cycles_text(c));
+    }
     println!("\nwrote:");
     for p in written {
         println!("  {}", p.display());
@@ -302,6 +331,14 @@ fn request(args: &Args, trial: &Path) -> FitRequest {
         subject: args.subject.as_deref().map(|p| p.display().to_string()),
         refit: args.refit,
         regression_prior: args.regression_prior,
+        events: match args.events {
+            Events::Auto => EventChoice::Auto,
+            Events::File => EventChoice::File,
+            Events::Plates => EventChoice::Plates,
+            Events::Kinematics => EventChoice::Kinematics,
+            Events::None => EventChoice::None,
+        },
+        event_threshold_n: args.event_threshold,
     }
 }
 
@@ -360,6 +397,16 @@ fn run_batch(
         summary.seconds,
         summary_path.display()
     );
+    for p in &summary.subjects {
+        println!(
+            "gait cycles of {} pooled: {} trials, {} left and {} right cycles; {}",
+            p.folder.display(),
+            p.trials.len(),
+            p.left.cycles,
+            p.right.cycles,
+            p.report.display()
+        );
+    }
     if summary.failed > 0 {
         anyhow::bail!(
             "{} of {} trials failed (their errors are above and in {})",

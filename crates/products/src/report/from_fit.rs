@@ -93,6 +93,9 @@ impl ReportData {
                     .collect(),
             });
         }
+        if let Some(c) = &f.cycles {
+            d.gait = Some(super::gait::GaitReport::from_cycles(c));
+        }
         d
     }
 

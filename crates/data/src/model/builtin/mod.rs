@@ -94,6 +94,8 @@ mod tests {
                     anatomical: None,
                     weights: vec![1.0; 4],
                     inertia: None,
+                    heel: None,
+                    toe: None,
                 },
                 Segment {
                     name: "thigh".into(),
@@ -105,6 +107,8 @@ mod tests {
                     anatomical: None,
                     weights: vec![1.0; 3],
                     inertia: None,
+                    heel: None,
+                    toe: None,
                 },
                 Segment {
                     name: "shank".into(),
@@ -116,6 +120,8 @@ mod tests {
                     anatomical: None,
                     weights: vec![1.0; 4],
                     inertia: None,
+                    heel: None,
+                    toe: None,
                 },
                 Segment {
                     name: "foot".into(),
@@ -127,6 +133,8 @@ mod tests {
                     anatomical: None,
                     weights: vec![1.0; 3],
                     inertia: None,
+                    heel: None,
+                    toe: None,
                 },
             ],
             joints: vec![
@@ -174,6 +182,8 @@ mod tests {
         for s in &mut m.segments {
             s.anatomical = None;
             s.inertia = None;
+            s.heel = None;
+            s.toe = None;
         }
         for j in &mut m.joints {
             j.kind = None;
