@@ -52,8 +52,8 @@
 //! # Ok(()) }
 //! ```
 
-pub use linkfit_app::{batch, conventional, pipeline, remedy};
-pub use linkfit_core::{condition, cycles, dynamics, estimate, simulate, solver, Fitted};
+pub use linkfit_app::{batch, conventional, pipeline, remedy, visit};
+pub use linkfit_core::{condition, cycles, dynamics, estimate, simulate, solver, subject, Fitted};
 pub use linkfit_data::{loads, model, request, trial};
 pub use linkfit_io as io;
 pub use linkfit_products::{export, inspect, output, report};

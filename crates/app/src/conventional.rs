@@ -552,6 +552,7 @@ pub fn run(
         dynamics,
         read_warnings: Vec::new(),
         conventional: Some(output),
+        calibration: None,
         renamed_labels,
         input_files: Vec::new(),
     })

@@ -70,6 +70,15 @@ pub enum PipelineError {
     /// Steps 1–2.
     #[error(transparent)]
     Fit(#[from] FitError),
+    /// Subject calibration, or a fit with a subject file.
+    #[error(transparent)]
+    Subject(#[from] linkfit_core::subject::CalibrateError),
+    /// Reading or checking a subject file.
+    #[error(transparent)]
+    SubjectFile(#[from] linkfit_data::subject::SubjectError),
+    /// Both a subject file and a static trial.
+    #[error("give either a subject file or a static trial: the subject file already holds the static trial's landmarks (calibrate it with the static trial)")]
+    SubjectAndStatic,
     /// Step 3.
     #[error(transparent)]
     Anatomy(#[from] AnatomyError),
@@ -309,6 +318,9 @@ pub fn run_trial_full(
             error,
         }
     })?;
+    if req.subject.is_some() && static_trial.is_some() {
+        return Err(PipelineError::SubjectAndStatic);
+    }
     if let Some(def) = model.conventional.clone() {
         let st = match static_trial {
             Some(mut st) => {
@@ -376,7 +388,18 @@ pub fn run_trial_full(
         frames: req.frames,
         ..FitOptions::default()
     };
-    let chain_fit = linkfit_core::estimate::fit(&trial, &model, &opts)?;
+    let (chain_fit, calibration) = match &req.subject {
+        Some(path) => {
+            let (fit, usage) =
+                fit_with_subject_file(req, Some(path), &model, &mut trial, &mut notes)?;
+            (fit, Some(usage))
+        }
+        None if req.regression_prior => {
+            let (fit, usage) = fit_with_subject_file(req, None, &model, &mut trial, &mut notes)?;
+            (fit, Some(usage))
+        }
+        None => (linkfit_core::estimate::fit(&trial, &model, &opts)?, None),
+    };
     let want_global = req.solver == SolverChoice::Global || req.compare_solvers;
     let global = if want_global {
         let mut gopts = GlobalOptions::default();
@@ -494,9 +517,87 @@ pub fn run_trial_full(
         cycles,
         read_warnings: Vec::new(),
         conventional: None,
+        calibration,
         renamed_labels: relabel.renamed,
         input_files: Vec::new(),
     })
+}
+
+/// The fit of `trial` with the subject file `path`: its landmarks reconstructed from the file
+/// (after its clusters are checked against the file's), then Steps 1–2 with the file's geometry
+/// ([`linkfit_core::subject::fit_with_subject`]); notes say where each centre came from.
+/// Without a subject file (`path` `None`, for the regression prior alone) the subject is empty:
+/// nothing calibrated, every segment framed and every joint solved by this trial.
+fn fit_with_subject_file(
+    req: &FitRequest,
+    path: Option<&str>,
+    model: &Model,
+    trial: &mut Trial,
+    notes: &mut Vec<String>,
+) -> Result<
+    (
+        linkfit_core::estimate::Fit,
+        linkfit_core::subject::SubjectUse,
+    ),
+    PipelineError,
+> {
+    use linkfit_core::subject::{fit_with_subject, landmark_calibration, SubjectFitOptions};
+    let subject = match path {
+        Some(path) => {
+            let s = linkfit_data::subject::Subject::load(Path::new(path))?;
+            s.check(model, Path::new(path))?;
+            s
+        }
+        None => linkfit_data::subject::Subject {
+            format: linkfit_data::subject::SUBJECT_FORMAT.into(),
+            version: linkfit_data::subject::SUBJECT_VERSION,
+            linkfit_version: env!("CARGO_PKG_VERSION").into(),
+            model: model.name.clone(),
+            static_trial: None,
+            functional: Vec::new(),
+            segments: Vec::new(),
+            joints: Vec::new(),
+        },
+    };
+    let path = path.unwrap_or("no subject file");
+    let mut copts = CalibrationOptions::default();
+    if let Some(t) = req.cluster_tolerance_m {
+        copts.max_distance_change_m = t;
+        copts.max_marker_residual_m = t;
+    }
+    let rec = landmark_calibration(&subject).reconstruct(trial, &copts)?;
+    let sopts = SubjectFitOptions {
+        fit: FitOptions {
+            frames: req.frames,
+            ..FitOptions::default()
+        },
+        refit: req.refit,
+        regression_prior: req.regression_prior,
+        clusters: copts,
+        source: path.to_string(),
+    };
+    let mut sf = fit_with_subject(trial, model, &subject, &sopts)?;
+    sf.usage.add_landmarks(&subject, &rec, trial.n_frames());
+    for j in &sf.usage.joints {
+        let mut line = format!("joint {}: centre from {}", j.joint, j.source);
+        if let Some(a) = &j.this_trial_alone {
+            line.push_str(&format!(
+                "; this trial's Step 2 alone: {:.1} mm away, {} weak direction(s)",
+                a.distance_m * 1e3,
+                a.weak_directions
+            ));
+        }
+        let sd = j.uncertainty_sd_mm;
+        line.push_str(&format!(
+            "; uncertainty (SD along principal axes) {:.1} / {:.1} / {:.1} mm",
+            sd[0], sd[1], sd[2]
+        ));
+        notes.push(line);
+    }
+    for l in &sf.usage.landmarks {
+        notes.push(format!("landmark {}: {}", l.landmark, l.source));
+    }
+    Ok((sf.fit, sf.usage))
 }
 
 /// The gait cycles of a fitted trial as `req.events` asks ([`linkfit_core::cycles`]): `None`
@@ -557,6 +658,7 @@ fn extras<'a>(f: &'a Fitted, input: &'a FitRequest) -> linkfit_products::output:
         input_files: &f.input_files,
         solver: Some((f.request.solver, f.global.as_ref())),
         compared: f.compared.as_ref().map(|c| (c.solver, &c.fit)),
+        calibration: f.calibration.as_ref(),
     }
 }
 

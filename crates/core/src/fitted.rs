@@ -42,6 +42,9 @@ pub struct Fitted {
     /// With a conventional model (Plug-in Gait), its own frames, centres, angles and the
     /// measurements used (`None` for every other model).
     pub conventional: Option<crate::estimate::cgm::CgmOutput>,
+    /// What the fit took from a subject file (`--subject`): per segment, joint and landmark,
+    /// where it came from, and each centre's uncertainty.
+    pub calibration: Option<crate::subject::SubjectUse>,
     /// `(file label, model marker)` for every label renamed to the model's names (by the label
     /// map, the built-in IOR names, or a stripped `Subject:` prefix).
     pub renamed_labels: Vec<(String, String)>,

@@ -112,6 +112,18 @@ pub struct FitRequest {
     /// files.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub subject_params: Vec<String>,
+    /// A subject file (`linkfit calibrate`): technical frames, landmarks and calibrated joint
+    /// centres for this trial (`--subject`).
+    #[serde(default)]
+    pub subject: Option<String>,
+    /// With a subject file: refine its calibrated centres with this trial's Step 2, the file's
+    /// values as the prior (`--refit`).
+    #[serde(default)]
+    pub refit: bool,
+    /// Combine a weakly determined Step 2 with the model's hip regression, weighted by their
+    /// uncertainties (`--regression-prior`).
+    #[serde(default)]
+    pub regression_prior: bool,
     /// Where the gait events of the cycles come from (`--events`).
     #[serde(default)]
     pub events: EventChoice,
@@ -238,6 +250,9 @@ impl FitRequest {
             marker_positions: MarkerSource::Trial,
             dynamics: None,
             subject_params: Vec::new(),
+            subject: None,
+            refit: false,
+            regression_prior: false,
             events: EventChoice::Auto,
             event_threshold_n: None,
         }
@@ -260,6 +275,7 @@ impl FitRequest {
             },
             map: self.map.as_deref().map(abs),
             static_trial: self.static_trial.as_deref().map(abs),
+            subject: self.subject.as_deref().map(abs),
             dynamics: self.dynamics.as_ref().map(|d| DynamicsRequest {
                 grf: d.grf.as_deref().map(abs),
                 grf_setup: d.grf_setup.as_deref().map(abs),

@@ -127,6 +127,10 @@ pub struct Extras<'a> {
     /// The other solver's fit (`--compare-solvers`): `summary.json` gets `compared_solver`
     /// ([`compared_json`]).
     pub compared: Option<(SolverChoice, &'a Fit)>,
+    /// What the fit took from a subject file: `summary.json` gets `calibration` (per segment,
+    /// joint and landmark, where it came from; each centre's uncertainty in mm along its
+    /// principal axes).
+    pub calibration: Option<&'a linkfit_core::subject::SubjectUse>,
 }
 
 /// Writes the output folder of `fit` into `dir` (created if needed) and returns the paths
@@ -212,6 +216,9 @@ pub fn output_summary_json(
         obj.insert("solver".into(), solver_json(fit, solver, global));
         if let Some((other, of)) = extras.compared {
             obj.insert("compared_solver".into(), compared_json(of, other, global));
+        }
+        if let Some(c) = extras.calibration {
+            obj.insert("calibration".into(), serde_json::to_value(c)?);
         }
         if let Some(input) = extras.input {
             obj.insert("input".into(), serde_json::to_value(input)?);
