@@ -1,6 +1,6 @@
 //! One calibration visit end to end: read the static and functional trials, rename their labels
 //! to the model's, condition them (samples at exactly (0, 0, 0) are occlusions), calibrate the
-//! subject ([`linkfit_core::subject::calibrate`]) and write the subject file atomically.
+//! subject ([`linkfit_core::subject::calibrate`](fn@linkfit_core::subject::calibrate)) and write the subject file atomically.
 //!
 //! This is what `linkfit calibrate` does; the file it writes is what `linkfit fit --subject`
 //! reads ([`crate::pipeline`]).

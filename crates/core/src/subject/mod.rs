@@ -5,7 +5,7 @@
 //! several planes; a walk does not (the hip moves little out of the sagittal plane). Labs
 //! therefore record, on the capture day, a **static trial** (the landmarks, in the clusters'
 //! technical frames: CAST, Cappozzo et al. 1995) and **functional trials** made for Step 2: the
-//! hip swung through a star arc, the knee bent through its range. [`calibrate`] turns them into
+//! hip swung through a star arc, the knee bent through its range. [`calibrate`](fn@calibrate) turns them into
 //! a [`Subject`] (the subject file, [`linkfit_data::subject`]): the technical frames
 //! ([`technical`]), the landmarks in them, each calibrated joint's centre in both segments'
 //! technical frames with its residual, conditioning, weak directions, uncertainty

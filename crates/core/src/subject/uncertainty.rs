@@ -14,7 +14,7 @@
 //! autocorrelation of the Eq.-3 residual vectors over the trial, an AR(1) series of `n` frames
 //! carries as much information as `n (1 − ρ) / (1 + ρ)` independent ones (Bartlett 1946), so
 //! `s²` is multiplied by `(1 + ρ) / (1 − ρ)` (at least 1, at most `n`). White noise leaves it
-//! at 1; a smooth artefact at 100 or more. [`super::calibrate`] reports the worst-case bound
+//! at 1; a smooth artefact at 100 or more. [`super::calibrate`](fn@super::calibrate) reports the worst-case bound
 //! beside it.
 //!
 //! **Combination** ([`combine`]): the trial's Eq. 3 and a prior `x₀` of covariance `P` (a
