@@ -35,7 +35,7 @@ pub fn keyword(r: Remedy) -> String {
         Remedy::Events => "events=\"auto\" detects what it can and makes this a note; events=\"none\" turns gait cycles off".into(),
         // The conventional model's measurements are read from the trials' PROCESSING group;
         // the Python API does not take them as arguments yet.
-        Remedy::SubjectParam | Remedy::MarkerDiameter => "the command line's --subject-param NAME=VALUE (lengths in mm); the Python API reads the measurements from the C3D's PROCESSING group only".into(),
+        Remedy::SubjectParam | Remedy::MarkerDiameter => "the measurement in the C3D's PROCESSING group (Python does not take subject measurements as arguments yet)".into(),
         Remedy::StaticOfSubject => "static=TRIAL of the same subject".into(),
         Remedy::StaticOrOffsets => "static=TRIAL".into(),
         Remedy::PerSegmentSolver => "solver=\"per-segment\"".into(),
