@@ -36,13 +36,9 @@ pub fn refit(dir: &Path) -> anyhow::Result<FittedTrial> {
 
 /// [`refit`], also running the other solver when `compare_solvers`.
 pub fn refit_with(dir: &Path, compare_solvers: bool) -> anyhow::Result<FittedTrial> {
-    let mut input = linkfit::output::read_input(dir)?;
+    let (mut input, recorded) = linkfit::output::read_input_and_summary(dir)?;
     input.compare_solvers |= compare_solvers;
     let summary = dir.join("summary.json");
-    let recorded: serde_json::Value = serde_json::from_slice(
-        &std::fs::read(&summary).with_context(|| format!("reading {}", summary.display()))?,
-    )
-    .with_context(|| format!("{} is not JSON", summary.display()))?;
     if let Some(files) = recorded.get("input_files") {
         let files: Vec<linkfit::request::InputFile> = serde_json::from_value(files.clone())
             .with_context(|| format!("{}: input_files is damaged", summary.display()))?;

@@ -267,14 +267,6 @@ pub enum CycleError {
     },
 }
 
-fn source_name(trial: &Trial) -> String {
-    if trial.source.is_empty() {
-        "<in-memory trial>".into()
-    } else {
-        trial.source.clone()
-    }
-}
-
 /// The heel and toe trajectories of a foot: declared, or the most posterior and anterior of
 /// its markers along the walking direction. `Err`: why there are none.
 fn heel_and_toe<'a>(
@@ -452,7 +444,7 @@ fn cycles_from(
     opts: &CycleOptions,
     use_file: bool,
 ) -> Result<GaitCycles, CycleError> {
-    let source = source_name(trial);
+    let source = trial.source_name();
     if !(opts.threshold_n.is_finite() && opts.threshold_n > 0.0) {
         return Err(CycleError::BadOption {
             source_name: source,
@@ -806,53 +798,18 @@ fn cycles_from(
 /// Means and SDs of one side's cycles; angles are first shifted by whole turns so that every
 /// cycle starts within π of the first one.
 fn side_stats(side: Side, mut cycles: Vec<Cycle>, variables: &[Variable]) -> SideCycles {
-    let tau = std::f64::consts::TAU;
-    for (v, var) in variables.iter().enumerate() {
-        if var.unit != Unit::Radian {
-            continue;
-        }
-        let Some(reference) = cycles
-            .iter()
-            .find_map(|c| c.curves[v].as_ref().map(|x| x[0]))
-        else {
-            continue;
-        };
-        for c in &mut cycles {
-            if let Some(x) = &mut c.curves[v] {
-                let k = ((x[0] - reference) / tau).round();
-                if k != 0.0 {
-                    for y in x.iter_mut() {
-                        *y -= k * tau;
-                    }
-                }
-            }
-        }
-    }
-    let mut mean = Vec::with_capacity(variables.len());
-    let mut sd = Vec::with_capacity(variables.len());
-    for v in 0..variables.len() {
-        let curves: Vec<&[f64]> = cycles
-            .iter()
-            .filter_map(|c| c.curves[v].as_deref())
-            .collect();
-        let (m, s) = resample::mean_sd(&curves);
-        mean.push(m);
-        sd.push(s);
-    }
-    let mut params_mean = [None; 10];
-    let mut params_sd = [None; 10];
-    for k in 0..10 {
-        let vals: Vec<f64> = cycles.iter().filter_map(|c| c.params.values()[k]).collect();
-        let (m, s) = resample::mean_sd_values(&vals);
-        params_mean[k] = m;
-        params_sd[k] = s;
-    }
+    let radian: Vec<bool> = variables.iter().map(|v| v.unit == Unit::Radian).collect();
+    let params: Vec<SpatioTemporal> = cycles.iter().map(|c| c.params).collect();
+    let params: Vec<&SpatioTemporal> = params.iter().collect();
+    let mut curves: Vec<&mut Vec<Option<Vec<f64>>>> =
+        cycles.iter_mut().map(|c| &mut c.curves).collect();
+    let stats = resample::side_stats(&mut curves, &params, &radian);
     SideCycles {
         side,
         cycles,
-        mean,
-        sd,
-        params_mean,
-        params_sd,
+        mean: stats.mean,
+        sd: stats.sd,
+        params_mean: stats.params_mean,
+        params_sd: stats.params_sd,
     }
 }

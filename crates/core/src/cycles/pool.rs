@@ -10,7 +10,7 @@
 //! [`super::SideCycles`] means back.
 
 use super::events::side_index;
-use super::resample::{mean_sd, mean_sd_values};
+use super::resample::{side_stats, SideStats};
 use super::{GaitCycles, SpatioTemporal, Unit, Variable};
 use linkfit_data::model::Side;
 
@@ -97,42 +97,17 @@ pub fn pool(trials: &[&GaitCycles]) -> Pooled {
                 });
             }
         }
-        let tau = std::f64::consts::TAU;
-        for (v, var) in variables.iter().enumerate() {
-            if var.unit != Unit::Radian {
-                continue;
-            }
-            let Some(reference) = cycles
-                .iter()
-                .find_map(|c| c.curves[v].as_ref().map(|x| x[0]))
-            else {
-                continue;
-            };
-            for c in &mut cycles {
-                if let Some(x) = &mut c.curves[v] {
-                    let k = ((x[0] - reference) / tau).round();
-                    if k != 0.0 {
-                        x.iter_mut().for_each(|y| *y -= k * tau);
-                    }
-                }
-            }
-        }
-        let (mut mean, mut sd) = (Vec::new(), Vec::new());
-        for v in 0..variables.len() {
-            let curves: Vec<&[f64]> = cycles
-                .iter()
-                .filter_map(|c| c.curves[v].as_deref())
-                .collect();
-            let (m, s) = mean_sd(&curves);
-            mean.push(m);
-            sd.push(s);
-        }
-        let mut params_mean = [None; 10];
-        let mut params_sd = [None; 10];
-        for k in 0..10 {
-            let vals: Vec<f64> = cycles.iter().filter_map(|c| c.params.values()[k]).collect();
-            (params_mean[k], params_sd[k]) = mean_sd_values(&vals);
-        }
+        let radian: Vec<bool> = variables.iter().map(|v| v.unit == Unit::Radian).collect();
+        let params: Vec<SpatioTemporal> = cycles.iter().map(|c| c.params).collect();
+        let params: Vec<&SpatioTemporal> = params.iter().collect();
+        let mut curves: Vec<&mut Vec<Option<Vec<f64>>>> =
+            cycles.iter_mut().map(|c| &mut c.curves).collect();
+        let SideStats {
+            mean,
+            sd,
+            params_mean,
+            params_sd,
+        } = side_stats(&mut curves, &params, &radian);
         PooledSide {
             side,
             cycles,

@@ -129,6 +129,68 @@ pub fn mean_sd_values(v: &[f64]) -> (Option<f64>, Option<f64>) {
     (m.map(|m| m[0]), s.map(|s| s[0]))
 }
 
+/// The statistics of one side's cycles: per variable the mean and SD curves, per
+/// spatio-temporal parameter the mean and SD.
+pub(crate) struct SideStats {
+    /// Per variable, the mean curve over the cycles that have one.
+    pub mean: Vec<Option<Vec<f64>>>,
+    /// Per variable, the sample SD curve.
+    pub sd: Vec<Option<Vec<f64>>>,
+    /// Per parameter, the mean.
+    pub params_mean: [Option<f64>; 10],
+    /// Per parameter, the sample SD.
+    pub params_sd: [Option<f64>; 10],
+}
+
+/// Puts the angle curves of a side's cycles on one branch, then takes the side's statistics:
+/// for each variable whose `radian[v]` is set, every cycle's curve is shifted by whole turns so
+/// that it starts within half a turn of the first cycle's start (an angle that wrapped between
+/// cycles would otherwise average to nonsense). `curves[c][v]` is cycle `c`'s curve of variable
+/// `v`; `params[c]` its spatio-temporal parameters. Used for one trial's cycles and for pooled
+/// ones alike.
+pub(crate) fn side_stats(
+    curves: &mut [&mut Vec<Option<Vec<f64>>>],
+    params: &[&super::spatiotemporal::SpatioTemporal],
+    radian: &[bool],
+) -> SideStats {
+    let tau = std::f64::consts::TAU;
+    for (v, _) in radian.iter().enumerate().filter(|(_, r)| **r) {
+        let Some(reference) = curves.iter().find_map(|c| c[v].as_ref().map(|x| x[0])) else {
+            continue;
+        };
+        for c in curves.iter_mut() {
+            if let Some(x) = &mut c[v] {
+                let k = ((x[0] - reference) / tau).round();
+                if k != 0.0 {
+                    x.iter_mut().for_each(|y| *y -= k * tau);
+                }
+            }
+        }
+    }
+    let (mut mean, mut sd) = (
+        Vec::with_capacity(radian.len()),
+        Vec::with_capacity(radian.len()),
+    );
+    for v in 0..radian.len() {
+        let of_v: Vec<&[f64]> = curves.iter().filter_map(|c| c[v].as_deref()).collect();
+        let (m, s) = mean_sd(&of_v);
+        mean.push(m);
+        sd.push(s);
+    }
+    let mut params_mean = [None; 10];
+    let mut params_sd = [None; 10];
+    for k in 0..10 {
+        let vals: Vec<f64> = params.iter().filter_map(|p| p.values()[k]).collect();
+        (params_mean[k], params_sd[k]) = mean_sd_values(&vals);
+    }
+    SideStats {
+        mean,
+        sd,
+        params_mean,
+        params_sd,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -38,7 +38,7 @@ use linkfit_io::{Error, ErrorKind};
 pub use conditioning::{add_conditioning, conditioning_json, conditioning_text};
 pub use global::{compared_json, global_text, residuals_csv, solver_json};
 pub use kinematics::{fit_with_kinematic_poses, kinematics_angles_csv, step3_json};
-pub use summary::{read_input, record_input, summary_json};
+pub use summary::{read_input, read_input_and_summary, record_input, summary_json};
 pub use tables::{
     angles_csv, joint_centre_trial, poses_csv, vmarker_trial, write_joint_centres_trc,
     write_vmarkers_trc,

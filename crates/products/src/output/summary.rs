@@ -194,6 +194,13 @@ pub fn record_input(
 
 /// The `input` of `dir/summary.json` (see [`linkfit_data::FitRequest`]).
 pub fn read_input(dir: &std::path::Path) -> Result<linkfit_data::FitRequest, linkfit_io::Error> {
+    read_input_and_summary(dir).map(|(input, _)| input)
+}
+
+/// [`read_input`], with the whole `summary.json` it came from (one read of the file).
+pub fn read_input_and_summary(
+    dir: &std::path::Path,
+) -> Result<(linkfit_data::FitRequest, Value), linkfit_io::Error> {
     use linkfit_io::Error;
     let path = dir.join("summary.json");
     let text = read_summary(dir)?;
@@ -205,5 +212,7 @@ pub fn read_input(dir: &std::path::Path) -> Result<linkfit_data::FitRequest, lin
             "no \"input\" key: the folder was written by a linkfit that did not record its input; run linkfit fit again",
         )
     })?;
-    serde_json::from_value(input).map_err(|e| Error::malformed(&path, format!("\"input\": {e}")))
+    let input = serde_json::from_value(input)
+        .map_err(|e| Error::malformed(&path, format!("\"input\": {e}")))?;
+    Ok((input, v))
 }
