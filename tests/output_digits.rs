@@ -293,3 +293,40 @@ fn output_tables_are_those_of_the_plain_formatter() {
     }
     std::fs::remove_dir_all(&tmp).ok();
 }
+
+/// A long simulated walk (gaps, noise, skin artefact), its rows many blocks of the writers'
+/// parallel formatting: on one thread and on three, the tables are the oracle's, byte for byte.
+#[test]
+fn tables_of_a_long_fit_do_not_depend_on_the_threads() {
+    let tmp: PathBuf =
+        std::env::temp_dir().join(format!("linkfit-output-threads-{}", std::process::id()));
+    std::fs::create_dir_all(&tmp).unwrap();
+    let sim = linkfit::simulate::simulate(&linkfit::simulate::SimOptions {
+        frames: 23 * linkfit::io::rows::BLOCK_FRAMES + 7,
+        artefact_m: 0.01,
+        noise_sd_m: 0.001,
+        gaps: 12,
+        truth_per_frame: false,
+        ..linkfit::simulate::SimOptions::default()
+    })
+    .unwrap();
+    let trial = tmp.join("walk.c3d");
+    linkfit::io::write_trial(&trial, &sim.trial).unwrap();
+    for threads in [1, 3] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            check(
+                &format!("simulated walk on {threads} threads"),
+                &FitRequest {
+                    tentative: true,
+                    ..request(&trial, "paper-right-leg")
+                },
+                &tmp.join(format!("out-{threads}")),
+            )
+        });
+    }
+    std::fs::remove_dir_all(&tmp).ok();
+}

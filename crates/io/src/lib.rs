@@ -14,6 +14,7 @@ pub mod csv;
 pub mod digest;
 pub mod grf;
 pub mod number;
+pub mod rows;
 pub mod sniff;
 pub mod trc;
 

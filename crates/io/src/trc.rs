@@ -157,10 +157,12 @@ impl<'a> Layout<'a> {
 
 /// Writes a TRC file at `path` atomically (see the module documentation), whose rows
 /// `row(frame, points)` fills: frame is 0-based, `points` has one entry per label, positions in
-/// metres (global), any NaN component making a sample missing. Nothing is allocated per frame.
+/// metres (global), any NaN component making a sample missing; `row` sets every entry (the
+/// slice is reused from frame to frame). Nothing is allocated per frame; on a pool of several
+/// threads the rows are formatted in blocks side by side ([`crate::rows`]), the same text.
 pub fn write_frames<F>(path: &Path, layout: &Layout<'_>, row: F) -> Result<(), Error>
 where
-    F: FnMut(usize, &mut [[f64; 3]]),
+    F: Fn(usize, &mut [[f64; 3]]) + Sync,
 {
     stage_frames(path, layout, row)?.commit()
 }
@@ -169,7 +171,7 @@ where
 /// [`Staged`] does when committed (see [`crate::atomic::stage`]).
 pub fn stage_frames<F>(path: &Path, layout: &Layout<'_>, row: F) -> Result<Staged, Error>
 where
-    F: FnMut(usize, &mut [[f64; 3]]),
+    F: Fn(usize, &mut [[f64; 3]]) + Sync,
 {
     layout
         .check()
@@ -184,7 +186,7 @@ fn file_name_of(path: &Path) -> String {
 }
 
 /// The rows of a trial, for [`write_frames_to`].
-fn trial_rows(trial: &Trial) -> impl FnMut(usize, &mut [[f64; 3]]) + '_ {
+fn trial_rows(trial: &Trial) -> impl Fn(usize, &mut [[f64; 3]]) + Sync + '_ {
     let n = trial.markers.n_markers();
     let raw = trial.markers.raw_metres();
     move |f, points| points.copy_from_slice(&raw[f * n..(f + 1) * n])
@@ -195,16 +197,16 @@ fn trial_rows(trial: &Trial) -> impl FnMut(usize, &mut [[f64; 3]]) + '_ {
 /// finite rate.
 pub fn write_frames_into<W: Write, F>(w: &mut W, layout: &Layout<'_>, row: F) -> std::io::Result<()>
 where
-    F: FnMut(usize, &mut [[f64; 3]]),
+    F: Fn(usize, &mut [[f64; 3]]) + Sync,
 {
     layout.check().map_err(std::io::Error::other)?;
     write_frames_to(w, layout, row)
 }
 
 /// [`write_frames`] into `w`.
-fn write_frames_to<W: Write, F>(w: &mut W, layout: &Layout<'_>, mut row: F) -> std::io::Result<()>
+fn write_frames_to<W: Write, F>(w: &mut W, layout: &Layout<'_>, row: F) -> std::io::Result<()>
 where
-    F: FnMut(usize, &mut [[f64; 3]]),
+    F: Fn(usize, &mut [[f64; 3]]) + Sync,
 {
     let n_markers = layout.labels.len();
     let n_frames = layout.n_frames;
@@ -245,29 +247,30 @@ where
     }
     buf.extend_from_slice(b"\n\n");
 
-    let mut points = vec![MISSING; n_markers];
-    for f in 0..n_frames {
-        row(f, &mut points);
-        push_u64(&mut buf, u64::from(layout.first_frame) + f as u64);
-        buf.push(b'\t');
-        push_significant(&mut buf, f as f64 / rate);
-        for p in &points {
-            if !(p[0].is_finite() && p[1].is_finite() && p[2].is_finite()) {
-                buf.extend_from_slice(b"\t\t\t");
-            } else {
-                for c in p {
-                    buf.push(b'\t');
-                    push_significant(&mut buf, c * per_metre);
+    w.write_all(&buf)?;
+    let first_frame = u64::from(layout.first_frame);
+    crate::rows::write_rows(
+        w,
+        n_frames,
+        || vec![MISSING; n_markers],
+        |points, f, buf| {
+            row(f, points);
+            push_u64(buf, first_frame + f as u64);
+            buf.push(b'\t');
+            push_significant(buf, f as f64 / rate);
+            for p in points.iter() {
+                if !(p[0].is_finite() && p[1].is_finite() && p[2].is_finite()) {
+                    buf.extend_from_slice(b"\t\t\t");
+                } else {
+                    for c in p {
+                        buf.push(b'\t');
+                        push_significant(buf, c * per_metre);
+                    }
                 }
             }
-        }
-        buf.push(b'\n');
-        if buf.len() >= CHUNK {
-            w.write_all(&buf)?;
-            buf.clear();
-        }
-    }
-    w.write_all(&buf)
+            buf.push(b'\n');
+        },
+    )
 }
 
 /// File units per metre (1000 for mm).

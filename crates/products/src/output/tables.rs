@@ -1,6 +1,5 @@
 //! `poses.csv`, `angles.csv`, `joint_centres.trc` and `vmarkers.trc`.
 
-use linkfit_io::atomic::CHUNK;
 use std::io::Write;
 use std::path::Path;
 
@@ -10,6 +9,7 @@ use linkfit_core::estimate::{EulerAngles, Fit, SegmentFrames, Sequence};
 use linkfit_data::trial::{LengthUnit, Markers, MarkersError, Trial};
 use linkfit_io::atomic::Staged;
 use linkfit_io::number::{push_fixed, push_u64};
+use linkfit_io::rows::write_rows;
 use linkfit_io::trc::{self, Layout};
 use linkfit_io::Error;
 
@@ -60,33 +60,32 @@ pub(crate) fn poses_csv_of(
     }
     head.push('\n');
     w.write_all(head.as_bytes())?;
-    let mut buf = Vec::with_capacity(2 * CHUNK);
-    for t in 0..fit.n_frames {
-        push_frame_time(&mut buf, fit, t);
-        for (_, link) in links {
-            match link.pose(t) {
-                Some(p) => {
-                    for k in 0..3 {
-                        buf.push(b',');
-                        push_fixed(&mut buf, p.origin[k], POS_DECIMALS);
-                    }
-                    for i in 0..3 {
-                        for j in 0..3 {
+    write_rows(
+        w,
+        fit.n_frames,
+        || (),
+        |(), t, buf| {
+            push_frame_time(buf, fit, t);
+            for (_, link) in links {
+                match link.pose(t) {
+                    Some(p) => {
+                        for k in 0..3 {
                             buf.push(b',');
-                            push_fixed(&mut buf, p.rotation[(i, j)], ROT_DECIMALS);
+                            push_fixed(buf, p.origin[k], POS_DECIMALS);
+                        }
+                        for i in 0..3 {
+                            for j in 0..3 {
+                                buf.push(b',');
+                                push_fixed(buf, p.rotation[(i, j)], ROT_DECIMALS);
+                            }
                         }
                     }
+                    None => buf.extend_from_slice(&[b','; 12]),
                 }
-                None => buf.extend_from_slice(&[b','; 12]),
             }
-        }
-        buf.push(b'\n');
-        if buf.len() >= CHUNK {
-            w.write_all(&buf)?;
-            buf.clear();
-        }
-    }
-    w.write_all(&buf)
+            buf.push(b'\n');
+        },
+    )
 }
 
 /// Writes `angles.csv`: `frame,time_s`, then `<seg>_phi,<seg>_theta,<seg>_psi` for every
@@ -107,42 +106,41 @@ pub fn angles_csv(fit: &Fit, w: &mut impl Write) -> std::io::Result<()> {
     }
     head.push('\n');
     w.write_all(head.as_bytes())?;
-    let mut buf = Vec::with_capacity(2 * CHUNK);
     let deg = 180.0 / std::f64::consts::PI;
-    for t in 0..fit.n_frames {
-        push_frame_time(&mut buf, fit, t);
-        let segs = fit
-            .segments
-            .iter()
-            .map(|s| s.link.pose(t).map(|p| p.rotation));
-        let joints = fit.joints.iter().map(|j| {
-            match (
-                fit.segments[j.parent].link.pose(t),
-                fit.segments[j.child].link.pose(t),
-            ) {
-                (Some(u), Some(l)) => Some(u.rotation.tr_mul(&l.rotation)),
-                _ => None,
-            }
-        });
-        for a in segs.chain(joints) {
-            match a {
-                Some(a) => {
-                    let e = EulerAngles::of(&a, Sequence::Xyz);
-                    for v in [e.phi, e.theta, e.psi] {
-                        buf.push(b',');
-                        push_fixed(&mut buf, v * deg, DEG_DECIMALS);
-                    }
+    write_rows(
+        w,
+        fit.n_frames,
+        || (),
+        |(), t, buf| {
+            push_frame_time(buf, fit, t);
+            let segs = fit
+                .segments
+                .iter()
+                .map(|s| s.link.pose(t).map(|p| p.rotation));
+            let joints = fit.joints.iter().map(|j| {
+                match (
+                    fit.segments[j.parent].link.pose(t),
+                    fit.segments[j.child].link.pose(t),
+                ) {
+                    (Some(u), Some(l)) => Some(u.rotation.tr_mul(&l.rotation)),
+                    _ => None,
                 }
-                None => buf.extend_from_slice(b",,,"),
+            });
+            for a in segs.chain(joints) {
+                match a {
+                    Some(a) => {
+                        let e = EulerAngles::of(&a, Sequence::Xyz);
+                        for v in [e.phi, e.theta, e.psi] {
+                            buf.push(b',');
+                            push_fixed(buf, v * deg, DEG_DECIMALS);
+                        }
+                    }
+                    None => buf.extend_from_slice(b",,,"),
+                }
             }
-        }
-        buf.push(b'\n');
-        if buf.len() >= CHUNK {
-            w.write_all(&buf)?;
-            buf.clear();
-        }
-    }
-    w.write_all(&buf)
+            buf.push(b'\n');
+        },
+    )
 }
 
 /// The TRC layout of a fit's computed trajectories (`labels`), in millimetres.
@@ -180,7 +178,7 @@ fn centre_labels(fit: &Fit) -> Vec<String> {
 }
 
 /// The rows of `joint_centres.trc`.
-fn centre_rows(fit: &Fit) -> impl FnMut(usize, &mut [[f64; 3]]) + '_ {
+fn centre_rows(fit: &Fit) -> impl Fn(usize, &mut [[f64; 3]]) + Sync + '_ {
     |t: usize, row: &mut [[f64; 3]]| {
         for (slot, j) in row.iter_mut().zip(&fit.joints) {
             set(slot, j.centres.get(t).copied().flatten());
@@ -194,7 +192,7 @@ fn vmarker_labels(fit: &Fit) -> Vec<String> {
 }
 
 /// The rows of `vmarkers.trc`.
-fn vmarker_rows(fit: &Fit) -> impl FnMut(usize, &mut [[f64; 3]]) + '_ {
+fn vmarker_rows(fit: &Fit) -> impl Fn(usize, &mut [[f64; 3]]) + Sync + '_ {
     |t: usize, row: &mut [[f64; 3]]| {
         for (slot, v) in row.iter_mut().zip(&fit.vmarkers) {
             set(slot, v.position(&fit.segments[v.segment].link, t));
