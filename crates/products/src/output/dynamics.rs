@@ -13,7 +13,7 @@
 //! a centre of pressure below the load threshold, a frame without a pose or a derivative, a
 //! contact excluded from the plates.
 
-use linkfit_io::atomic::CHUNK;
+use linkfit_io::rows::write_rows;
 use std::io::Write;
 
 use serde_json::{json, Value};
@@ -85,48 +85,47 @@ pub fn dynamics_csv(fit: &Fit, d: &Dynamics, w: &mut impl Write) -> std::io::Res
     head.push('\n');
     w.write_all(head.as_bytes())?;
     let per_kg = 1.0 / d.body_mass_kg;
-    let mut buf = Vec::with_capacity(2 * CHUNK);
-    for t in 0..fit.n_frames {
-        push_u64(&mut buf, fit.first_frame as u64 + t as u64);
-        buf.push(b',');
-        push_fixed(&mut buf, fit.time_s(t), TIME_DECIMALS);
-        for j in &d.joints {
-            for (v, dec) in [
-                (&j.force[t], FORCE_DECIMALS),
-                (&j.moment[t], MOMENT_DECIMALS),
-            ] {
+    write_rows(
+        w,
+        fit.n_frames,
+        || (),
+        |(), t, buf| {
+            push_u64(buf, fit.first_frame as u64 + t as u64);
+            buf.push(b',');
+            push_fixed(buf, fit.time_s(t), TIME_DECIMALS);
+            for j in &d.joints {
+                for (v, dec) in [
+                    (&j.force[t], FORCE_DECIMALS),
+                    (&j.moment[t], MOMENT_DECIMALS),
+                ] {
+                    for k in 0..3 {
+                        push_opt(buf, v.map(|v| v[k]), dec);
+                    }
+                }
+                push_opt(buf, j.power[t], POWER_DECIMALS);
+            }
+            for r in &d.reactions {
                 for k in 0..3 {
-                    push_opt(&mut buf, v.map(|v| v[k]), dec);
+                    push_opt(buf, Some(r.force[t][k]), FORCE_DECIMALS);
+                }
+                for k in 0..3 {
+                    push_opt(buf, r.cop[t].map(|c| c[k]), COP_DECIMALS);
+                }
+                push_opt(buf, r.free_moment[t], MOMENT_DECIMALS);
+            }
+            for j in &d.joints {
+                if j.kind.is_none() {
+                    continue;
+                }
+                for k in 0..3 {
+                    let m = j.clinical[t].map(|c| c[k]);
+                    push_opt(buf, m, MOMENT_DECIMALS);
+                    push_opt(buf, m.map(|m| m * per_kg), PER_KG_DECIMALS);
                 }
             }
-            push_opt(&mut buf, j.power[t], POWER_DECIMALS);
-        }
-        for r in &d.reactions {
-            for k in 0..3 {
-                push_opt(&mut buf, Some(r.force[t][k]), FORCE_DECIMALS);
-            }
-            for k in 0..3 {
-                push_opt(&mut buf, r.cop[t].map(|c| c[k]), COP_DECIMALS);
-            }
-            push_opt(&mut buf, r.free_moment[t], MOMENT_DECIMALS);
-        }
-        for j in &d.joints {
-            if j.kind.is_none() {
-                continue;
-            }
-            for k in 0..3 {
-                let m = j.clinical[t].map(|c| c[k]);
-                push_opt(&mut buf, m, MOMENT_DECIMALS);
-                push_opt(&mut buf, m.map(|m| m * per_kg), PER_KG_DECIMALS);
-            }
-        }
-        buf.push(b'\n');
-        if buf.len() >= CHUNK {
-            w.write_all(&buf)?;
-            buf.clear();
-        }
-    }
-    w.write_all(&buf)
+            buf.push(b'\n');
+        },
+    )
 }
 
 /// Peak (largest positive and most negative) of a series with its frame, `(value, frame)`.

@@ -3,7 +3,7 @@
 //! `summary.json` (and `compared_solver` with `--compare-solvers`), and the lines `linkfit fit`
 //! prints. Distances in metres.
 
-use linkfit_io::atomic::CHUNK;
+use linkfit_io::rows::write_rows;
 use std::fmt::Write as _;
 use std::io::Write;
 
@@ -47,36 +47,36 @@ pub fn residuals_csv(fit: &Fit, g: &GlobalReport, w: &mut impl Write) -> std::io
     }
     head.push('\n');
     w.write_all(head.as_bytes())?;
-    let mut buf = Vec::with_capacity(2 * CHUNK);
-    for (t, f) in g.frames.iter().enumerate() {
-        push_u64(&mut buf, fit.first_frame as u64 + t as u64);
-        buf.push(b',');
-        push_fixed(&mut buf, fit.time_s(t), TIME_DECIMALS);
-        buf.push(b',');
-        buf.extend_from_slice(status_name(f.status).as_bytes());
-        buf.push(b',');
-        push_u64(&mut buf, f.iterations as u64);
-        buf.push(b',');
-        buf.extend_from_slice(start_name(f.start).as_bytes());
-        buf.push(b',');
-        push_u64(&mut buf, f.markers_used as u64);
-        buf.push(b',');
-        if let Some(r) = f.rms_m {
-            push_fixed(&mut buf, r, DIST_DECIMALS);
-        }
-        for i in 0..g.markers.len() {
+    write_rows(
+        w,
+        g.frames.len(),
+        || (),
+        |(), t, buf| {
+            let f = &g.frames[t];
+            push_u64(buf, fit.first_frame as u64 + t as u64);
             buf.push(b',');
-            if let Some(r) = g.residual(t, i) {
-                push_fixed(&mut buf, r, DIST_DECIMALS);
+            push_fixed(buf, fit.time_s(t), TIME_DECIMALS);
+            buf.push(b',');
+            buf.extend_from_slice(status_name(f.status).as_bytes());
+            buf.push(b',');
+            push_u64(buf, f.iterations as u64);
+            buf.push(b',');
+            buf.extend_from_slice(start_name(f.start).as_bytes());
+            buf.push(b',');
+            push_u64(buf, f.markers_used as u64);
+            buf.push(b',');
+            if let Some(r) = f.rms_m {
+                push_fixed(buf, r, DIST_DECIMALS);
             }
-        }
-        buf.push(b'\n');
-        if buf.len() >= CHUNK {
-            w.write_all(&buf)?;
-            buf.clear();
-        }
-    }
-    w.write_all(&buf)
+            for i in 0..g.markers.len() {
+                buf.push(b',');
+                if let Some(r) = g.residual(t, i) {
+                    push_fixed(buf, r, DIST_DECIMALS);
+                }
+            }
+            buf.push(b'\n');
+        },
+    )
 }
 
 fn stats(s: &ErrorStats) -> Value {

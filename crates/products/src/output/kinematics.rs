@@ -2,7 +2,7 @@
 //! (anatomical frames, or the link frames with `--tentative`), with the clinical angle columns,
 //! and the `step3` object of `summary.json`.
 
-use linkfit_io::atomic::CHUNK;
+use linkfit_io::rows::write_rows;
 use std::io::Write;
 
 use serde_json::{json, Map, Value};
@@ -69,7 +69,6 @@ pub fn kinematics_angles_csv(
     head.push('\n');
     w.write_all(head.as_bytes())?;
     let deg = 180.0 / std::f64::consts::PI;
-    let mut buf = Vec::with_capacity(2 * CHUNK);
     let push3 = |buf: &mut Vec<u8>, v: Option<[f64; 3]>| match v {
         Some(v) => {
             for x in v {
@@ -79,33 +78,33 @@ pub fn kinematics_angles_csv(
         }
         None => buf.extend_from_slice(b",,,"),
     };
-    for t in 0..fit.n_frames {
-        push_u64(&mut buf, fit.first_frame as u64 + t as u64);
-        buf.push(b',');
-        push_fixed(&mut buf, fit.time_s(t), 6);
-        for s in &kin.segments {
-            let e = s
-                .poses
-                .pose(t)
-                .map(|p| EulerAngles::of(&p.rotation, kin.sequence));
-            push3(&mut buf, e.map(|e| [e.phi, e.theta, e.psi]));
-        }
-        for j in &kin.joints {
-            push3(&mut buf, j.euler[t].map(|e| [e.phi, e.theta, e.psi]));
-        }
-        for j in kin.joints.iter().filter(|j| j.kind.is_some()) {
-            push3(&mut buf, j.clinical(t, kin.sequence));
-        }
-        for a in progression {
-            push3(&mut buf, a.values[t]);
-        }
-        buf.push(b'\n');
-        if buf.len() >= CHUNK {
-            w.write_all(&buf)?;
-            buf.clear();
-        }
-    }
-    w.write_all(&buf)
+    write_rows(
+        w,
+        fit.n_frames,
+        || (),
+        |(), t, buf| {
+            push_u64(buf, fit.first_frame as u64 + t as u64);
+            buf.push(b',');
+            push_fixed(buf, fit.time_s(t), 6);
+            for s in &kin.segments {
+                let e = s
+                    .poses
+                    .pose(t)
+                    .map(|p| EulerAngles::of(&p.rotation, kin.sequence));
+                push3(buf, e.map(|e| [e.phi, e.theta, e.psi]));
+            }
+            for j in &kin.joints {
+                push3(buf, j.euler[t].map(|e| [e.phi, e.theta, e.psi]));
+            }
+            for j in kin.joints.iter().filter(|j| j.kind.is_some()) {
+                push3(buf, j.clinical(t, kin.sequence));
+            }
+            for a in progression {
+                push3(buf, a.values[t]);
+            }
+            buf.push(b'\n');
+        },
+    )
 }
 
 /// The `step3` object of `summary.json`: which frames (`"anatomical"` or `"tentative"`), the
