@@ -266,14 +266,28 @@ fn names_of(def: &ConventionalDef) -> CgmMarkerNames {
     }
 }
 
+/// The message of markers `m` missing: grouped by what the model loses without them, in the
+/// order first met (a trial with no Plug-in Gait marker says so in five clauses, not thirteen).
 fn missing_list(m: &[cgm::MissingMarker], static_trial: bool) -> String {
-    let what: Vec<String> = m
+    let mut groups: Vec<(&str, Vec<&str>)> = Vec::new();
+    for x in m {
+        match groups.iter_mut().find(|(c, _)| *c == x.consequence) {
+            Some((_, names)) => names.push(&x.name),
+            None => groups.push((x.consequence, vec![&x.name])),
+        }
+    }
+    let what: Vec<String> = groups
         .iter()
-        .map(|x| {
-            format!(
-                "marker {} is missing: without it the model cannot compute {}",
-                x.name, x.consequence
-            )
+        .map(|(consequence, names)| match names.as_slice() {
+            [one] => {
+                format!(
+                    "marker {one} is missing: without it the model cannot compute {consequence}"
+                )
+            }
+            many => format!(
+                "markers {} are missing: without them the model cannot compute {consequence}",
+                many.join(", ")
+            ),
         })
         .collect();
     let head = if static_trial {
@@ -281,10 +295,12 @@ fn missing_list(m: &[cgm::MissingMarker], static_trial: bool) -> String {
     } else {
         "the trial lacks Plug-in Gait markers"
     };
-    format!(
-        "{head}: {} (label it so, or map the lab's label to it with a label map)",
-        what.join("; ")
-    )
+    let fix = if m.len() == 1 {
+        "label it so, or map the lab's label to it with a label map"
+    } else {
+        "label them so, or map the lab's labels to them with a label map"
+    };
+    format!("{head}: {} ({fix})", what.join("; "))
 }
 
 /// What [`run`] fits: the trial and the static trial as the pipeline prepared them.
@@ -1580,4 +1596,37 @@ pub fn add_points_of_trial(
         )?,
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn missing_markers_are_grouped_by_what_is_lost() {
+        let names = cgm::CgmMarkerNames::default();
+        // None of Plug-in Gait's markers: one clause per part of the model, every marker named.
+        let none = cgm::resolve_markers(&["A".to_string(), "B".to_string()], &names).unwrap_err();
+        let text = missing_list(&none, false);
+        assert!(text.starts_with("the trial lacks Plug-in Gait markers: markers LASI, RASI, "));
+        assert_eq!(text.matches("are missing").count(), 4, "{text}");
+        assert!(!text.contains("is missing"), "{text}");
+        for m in &none {
+            assert!(text.contains(&m.name), "{} not named: {text}", m.name);
+        }
+        assert!(text.ends_with("(label them so, or map the lab's labels to them with a label map)"));
+        // One marker: in the singular.
+        let one = [cgm::MissingMarker {
+            name: "LKNE".into(),
+            consequence: cgm::consequence_of_missing("KNE"),
+        }];
+        let text = missing_list(&one, true);
+        assert!(
+            text.starts_with(
+                "the static trial lacks Plug-in Gait markers: marker LKNE is missing: without it"
+            ),
+            "{text}"
+        );
+        assert!(text.ends_with("(label it so, or map the lab's label to it with a label map)"));
+    }
 }
