@@ -211,3 +211,82 @@ fn the_command_fits_an_archive_and_exits_1_when_a_trial_failed() {
     );
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+#[test]
+fn a_trial_named_twice_is_fitted_once_and_the_command_says_so() {
+    let d = scratch("twice");
+    let a = archive(&d);
+    let walk = a.join("s1/walk.c3d");
+    // By name, by another spelling of its path, and through its folder.
+    let args = [walk.clone(), a.join("s1/../s1/./walk.c3d"), a.join("s1")];
+    let (inputs, repeated) = batch::collect_inputs_with_repeats(&args).unwrap();
+    assert_eq!(inputs, std::slice::from_ref(&walk));
+    assert_eq!(repeated, std::slice::from_ref(&walk));
+    assert_eq!(batch::collect_inputs(&args).unwrap(), inputs);
+    // Distinct files are all kept, in order, nothing reported.
+    let (inputs, repeated) =
+        batch::collect_inputs_with_repeats(&[a.join("s2/run.trc"), walk.clone()]).unwrap();
+    assert_eq!(inputs, [a.join("s2/run.trc"), walk.clone()]);
+    assert!(repeated.is_empty());
+    let out = d.join("out");
+    let o = Command::new(env!("CARGO_BIN_EXE_linkfit"))
+        .args(["fit", "--model", "paper-right-leg", "--out"])
+        .arg(&out)
+        .args(&args)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    assert!(stdout.contains("1 trial: 1 fitted, 0 failed"), "{stdout}");
+    assert!(
+        err.contains(&format!(
+            "note: {} is named more than once among the trials; it is fitted once",
+            walk.display()
+        )),
+        "{err}"
+    );
+    assert!(out.join("walk/summary.json").is_file());
+    assert!(!out.join("walk-2").exists());
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn one_folder_written_two_ways_is_one_subject() {
+    let d = scratch("one-subject");
+    let p = d.join("p");
+    for (name, seed) in [("a.c3d", 5), ("b.c3d", 6)] {
+        let sim = linkfit::simulate::simulate(&linkfit::simulate::SimOptions {
+            frames: 1200,
+            seed,
+            ..Default::default()
+        })
+        .unwrap();
+        std::fs::create_dir_all(&p).unwrap();
+        linkfit::io::write_trial(p.join(name), &sim.trial).unwrap();
+    }
+    // From inside the folder, `a.c3d` (whose folder is written ``) and `./b.c3d` (`.`); from
+    // outside, `p/a.c3d` and `p/../p/b.c3d`.
+    let runs: [(&Path, [&str; 2]); 2] = [
+        (&p, ["a.c3d", "./b.c3d"]),
+        (&d, ["p/a.c3d", "p/../p/b.c3d"]),
+    ];
+    for (k, (dir, trials)) in runs.iter().enumerate() {
+        let out = d.join(format!("out-{k}"));
+        let o = Command::new(env!("CARGO_BIN_EXE_linkfit"))
+            .current_dir(dir)
+            .args(["fit", "--model", "paper-right-leg", "--out"])
+            .arg(&out)
+            .args(trials)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        let stdout = String::from_utf8_lossy(&o.stdout);
+        assert_eq!(o.status.code(), Some(0), "{err}");
+        let pools: Vec<&str> = stdout.lines().filter(|l| l.contains("pooled:")).collect();
+        assert_eq!(pools.len(), 1, "{trials:?}: {stdout}");
+        assert!(pools[0].contains("pooled: 2 trials"), "{stdout}");
+        assert!(out.join("pooled-p/report.html").is_file(), "{stdout}");
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}

@@ -193,8 +193,44 @@ pub enum BatchError {
 /// The trial files named by command-line arguments: files as given, folders searched
 /// recursively for `*.c3d` and `*.trc` (sorted by path), `@FILE` lists (see the module
 /// documentation). A file named directly is kept whatever its extension (the reader then says
-/// what is wrong with it); a folder or list that yields no trial is an error.
+/// what is wrong with it); a folder or list that yields no trial is an error. A file named
+/// more than once (twice, or by its folder and by name) is kept once, where it first comes
+/// ([`collect_inputs_with_repeats`] says which).
 pub fn collect_inputs(args: &[PathBuf]) -> Result<Vec<PathBuf>, BatchError> {
+    collect_inputs_with_repeats(args).map(|(inputs, _)| inputs)
+}
+
+/// [`collect_inputs`], and the files it kept once although named more than once (as first
+/// named), so that a caller can say so: a trial fitted twice would count its cycles twice in
+/// its subject's pool.
+pub fn collect_inputs_with_repeats(
+    args: &[PathBuf],
+) -> Result<(Vec<PathBuf>, Vec<PathBuf>), BatchError> {
+    let all = named_inputs(args)?;
+    // The same file by another path (`./a.c3d`, a folder and the file): compared as the file
+    // system resolves them.
+    let mut seen: HashMap<PathBuf, usize> = HashMap::new();
+    let mut inputs: Vec<PathBuf> = Vec::with_capacity(all.len());
+    let mut repeated: Vec<PathBuf> = Vec::new();
+    for p in all {
+        match seen.entry(resolved(&p)) {
+            std::collections::hash_map::Entry::Occupied(first) => {
+                let first = &inputs[*first.get()];
+                if !repeated.contains(first) {
+                    repeated.push(first.clone());
+                }
+            }
+            std::collections::hash_map::Entry::Vacant(slot) => {
+                slot.insert(inputs.len());
+                inputs.push(p);
+            }
+        }
+    }
+    Ok((inputs, repeated))
+}
+
+/// Every trial file `args` names, in order, repeats included.
+fn named_inputs(args: &[PathBuf]) -> Result<Vec<PathBuf>, BatchError> {
     let mut out = Vec::new();
     for arg in args {
         if let Some(list) = arg.to_str().and_then(|s| s.strip_prefix('@')) {
@@ -583,15 +619,23 @@ pub fn pool_subjects(
     trial_folders: &[PathBuf],
     out_dir: &Path,
 ) -> Result<Vec<SubjectPool>, BatchError> {
-    let mut groups: Vec<(PathBuf, Vec<usize>)> = Vec::new();
+    // One folder however it is written (`a`, `./a`, the current folder as `` or `.`): grouped
+    // as the file system resolves it, named as first given.
+    let mut groups: Vec<(PathBuf, PathBuf, Vec<usize>)> = Vec::new();
     for (i, (input, c)) in inputs.iter().zip(cycles).enumerate() {
         if c.is_none() {
             continue;
         }
         let folder = input.parent().map(Path::to_path_buf).unwrap_or_default();
-        match groups.iter_mut().find(|(f, _)| *f == folder) {
-            Some((_, v)) => v.push(i),
-            None => groups.push((folder, vec![i])),
+        let here = Path::new(".");
+        let key = resolved(if folder.as_os_str().is_empty() {
+            here
+        } else {
+            &folder
+        });
+        match groups.iter_mut().find(|(k, ..)| *k == key) {
+            Some((.., v)) => v.push(i),
+            None => groups.push((key, folder, vec![i])),
         }
     }
     let mut taken: Vec<String> = trial_folders
@@ -600,8 +644,8 @@ pub fn pool_subjects(
         .map(|n| n.to_string_lossy().to_lowercase())
         .collect();
     let mut out = Vec::new();
-    for (folder, idx) in groups {
-        let stem = resolved(&folder)
+    for (key, folder, idx) in groups {
+        let stem = key
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_else(|| "trials".into());

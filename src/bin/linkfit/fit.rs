@@ -199,7 +199,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let single = args.trials.len() == 1
         && !args.trials[0].is_dir()
         && !args.trials[0].to_string_lossy().starts_with('@');
-    let inputs = batch::collect_inputs(&args.trials)?;
+    let (inputs, repeated) = batch::collect_inputs_with_repeats(&args.trials)?;
+    for r in &repeated {
+        eprintln!(
+            "note: {} is named more than once among the trials; it is fitted once",
+            r.display()
+        );
+    }
     let mut all_inputs = inputs.clone();
     all_inputs.extend(args.static_trial.iter().cloned());
     all_inputs.extend(args.subject.iter().cloned());
@@ -403,18 +409,25 @@ fn run_batch(
     bar.finish_and_clear();
     let summary_path = args.out.join(batch::SUMMARY_FILE);
     outln!(
-        "{} trials: {} fitted, {} failed, in {:.1} s; summary in {}",
+        "{} trial{}: {} fitted, {} failed, in {:.1} s; summary in {}",
         summary.trials.len(),
+        if summary.trials.len() == 1 { "" } else { "s" },
         summary.ok,
         summary.failed,
         summary.seconds,
         summary_path.display()
     );
     for p in &summary.subjects {
+        // Trials named without a folder are in the current one.
+        let folder = if p.folder.as_os_str().is_empty() {
+            "the current folder".to_string()
+        } else {
+            p.folder.display().to_string()
+        };
         outln!(
-            "gait cycles of {} pooled: {} trials, {} left and {} right cycles; {}",
-            p.folder.display(),
+            "gait cycles of {folder} pooled: {} trial{}, {} left and {} right cycles; {}",
             p.trials.len(),
+            if p.trials.len() == 1 { "" } else { "s" },
             p.left.cycles,
             p.right.cycles,
             p.report.display()
