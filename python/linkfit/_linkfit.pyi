@@ -295,8 +295,9 @@ def models() -> List[Dict[str, Any]]:
 
 def _batch_plan(
     paths: Sequence[_Path], out: _Path, force: bool, extra_inputs: Sequence[_Path]
-) -> Tuple[List[str], List[str]]:
-    """The trials of ``paths`` and their output folders under ``out`` (checked)."""
+) -> Tuple[List[str], List[str], List[str]]:
+    """The trials of ``paths``, their output folders under ``out`` (checked), and the files
+    named more than once (planned once)."""
 
 def _batch_trial(
     input: _Path, output: _Path, model: str, options: Optional[Mapping[str, Any]] = None

@@ -21,6 +21,7 @@ Dask is optional: ``pip install linkfit[dask]`` (or ``pip install .[dask]`` from
 
 import os
 import time
+import warnings
 
 from . import _linkfit
 
@@ -108,7 +109,11 @@ def fit_many(paths, model, out, client=None, force=False, **fit_options):
     # before any trial is fitted, as on the command line), not on every worker.
     _linkfit._check_options(model, options)
     extra = [options[k] for k in _PATH_OPTIONS if options.get(k) is not None]
-    inputs, folders = _linkfit._batch_plan(paths, out, force, extra)
+    inputs, folders, repeated = _linkfit._batch_plan(paths, out, force, extra)
+    for r in repeated:
+        warnings.warn(
+            f"{r} is named more than once among the trials; it is fitted once", stacklevel=2
+        )
     t0 = time.perf_counter()
     own = None
     if client is None:

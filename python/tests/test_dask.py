@@ -122,3 +122,19 @@ def test_fit_many_with_a_subject_equals_the_command_line_batch(cli, data_dir, tm
     with pytest.raises(ValueError, match="no file yet"):
         fresh = linkfit.calibrate(model=model, static=d / "FunctionalStatic.c3d")
         linkfit.dask.fit_many(f"@{listing}", model=model, out=tmp_path / "o", subject=fresh)
+
+
+def test_fit_many_fits_a_trial_named_twice_once_and_warns(data_dir, tmp_path):
+    need(_distributed(), "dask.distributed (pip install 'dask[distributed]')")
+    from dask.distributed import Client, LocalCluster
+
+    trial = data_dir / "ezc3d-testFiles" / "Qualisys.c3d"
+    need(trial.is_file(), f"the recording {trial}")
+    out = tmp_path / "twice"
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster, Client(cluster) as client:
+        with pytest.warns(UserWarning, match="named more than once"):
+            records = linkfit.dask.fit_many([trial, trial.parent / "." / trial.name],
+                                            model="paper-right-leg", out=out, client=client)
+    assert len(records) == 1
+    assert records[0]["status"] == "ok"

@@ -383,12 +383,13 @@ fn models(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
     Ok(list)
 }
 
-/// _batch_plan(paths, out, force, extra_inputs) -> (inputs, folders)
+/// _batch_plan(paths, out, force, extra_inputs) -> (inputs, folders, repeated)
 ///
 /// The trials that `paths` name (files, folders searched recursively, `@list` files), with
 /// their output folders under `out`, after `out` was checked (never an input nor holding one;
 /// refused when not empty unless `force`, which removes only linkfit's earlier outputs): the
-/// first half of `linkfit fit DIR... --out OUT`.
+/// first half of `linkfit fit DIR... --out OUT`. A file named more than once is planned once
+/// and listed in `repeated`.
 #[pyfunction]
 fn _batch_plan(
     py: Python<'_>,
@@ -396,18 +397,18 @@ fn _batch_plan(
     out: PathBuf,
     force: bool,
     extra_inputs: Vec<PathBuf>,
-) -> PyResult<(Vec<String>, Vec<String>)> {
+) -> PyResult<(Vec<String>, Vec<String>, Vec<String>)> {
     let plan = py.detach(|| -> Result<_, batch::BatchError> {
-        let inputs = batch::collect_inputs(&paths)?;
+        let (inputs, repeated) = batch::collect_inputs_with_repeats(&paths)?;
         let mut all = inputs.clone();
         all.extend(extra_inputs);
         batch::prepare_output(&out, &all, force)?;
         let folders = batch::output_folders(&inputs, &out);
-        Ok((inputs, folders))
+        Ok((inputs, folders, repeated))
     });
-    let (inputs, folders) = plan.map_err(|e| errors::batch(py, &e))?;
+    let (inputs, folders, repeated) = plan.map_err(|e| errors::batch(py, &e))?;
     let text = |v: Vec<PathBuf>| v.into_iter().map(|p| p.display().to_string()).collect();
-    Ok((text(inputs), text(folders)))
+    Ok((text(inputs), text(folders), text(repeated)))
 }
 
 /// _batch_trial(input, output, model, options) -> (dict, bytes | None)
