@@ -8,8 +8,9 @@
 
 mod common;
 
+use common::cli::{linkfit, succeed, temp};
+
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use linkfit::estimate::{anatomical_kinematics, anatomical_kinematics_with_axes, AnatomyOptions};
 use linkfit::model::Model;
@@ -197,27 +198,13 @@ fn the_functional_axis_recovers_the_true_flexion_and_lowers_cross_talk() {
     }
 }
 
-fn linkfit(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_linkfit"))
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-fn dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("linkfit-functional-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
 /// From the command line: `calibrate` with the functional-knee model file, `fit --subject`
 /// with `summary.json` carrying the cross-talk side by side and every centre's uncertainty,
 /// the HTML report showing both; the fit without a subject file (or with one that has no knee
 /// axis) stops with an error naming the joint and what to do.
 #[test]
 fn functional_axes_from_the_command_line() {
-    let d = dir("cli");
+    let d = temp("functional", "cli");
     let off = Vector3::from(LE_ANTERIOR);
     let knee = misplaced(Motion::KneeFlexion, "LE", 1, off);
     let walk = misplaced(Motion::Walk, "LE", 1, off);
@@ -235,7 +222,7 @@ fn functional_axes_from_the_command_line() {
     let m = m.to_str().unwrap();
     let s = |p: &Path| p.to_str().unwrap().to_string();
     let subject = d.join("subject.toml");
-    let o = linkfit(&[
+    succeed(&[
         "calibrate",
         "--model",
         m,
@@ -244,10 +231,9 @@ fn functional_axes_from_the_command_line() {
         "--out",
         &s(&subject),
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let out = d.join("out");
     let report = out.join("report.html");
-    let o = linkfit(&[
+    succeed(&[
         "fit",
         &s(&wf),
         "--model",
@@ -258,7 +244,6 @@ fn functional_axes_from_the_command_line() {
         &s(&out),
         "--report",
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let json: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
     let ct = &json["calibration"]["crosstalk"][0];
@@ -286,7 +271,7 @@ fn functional_axes_from_the_command_line() {
     let sub = linkfit::subject::Subject::load(&subject).unwrap();
     let sara = sub.joint("knee").unwrap().axis.clone().unwrap();
     let global = d.join("global");
-    let o = linkfit(&[
+    succeed(&[
         "fit",
         &s(&wf),
         "--model",
@@ -298,7 +283,6 @@ fn functional_axes_from_the_command_line() {
         "--out",
         &s(&global),
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let json: serde_json::Value =
         serde_json::from_slice(&std::fs::read(global.join("summary.json")).unwrap()).unwrap();
     let knee = &json["solver"]["joints"][1];
@@ -322,7 +306,7 @@ fn functional_axes_from_the_command_line() {
     // frames' z turned onto the axis; fitting the calibration's own trial gives the
     // calibration's figures.
     let plain_subject = d.join("plain.toml");
-    let o = linkfit(&[
+    succeed(&[
         "calibrate",
         "--model",
         "paper-right-leg",
@@ -331,9 +315,8 @@ fn functional_axes_from_the_command_line() {
         "--out",
         &s(&plain_subject),
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let plain_out = d.join("plain");
-    let o = linkfit(&[
+    succeed(&[
         "fit",
         &s(&kf),
         "--model",
@@ -343,7 +326,6 @@ fn functional_axes_from_the_command_line() {
         "--out",
         &s(&plain_out),
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let json: serde_json::Value =
         serde_json::from_slice(&std::fs::read(plain_out.join("summary.json")).unwrap()).unwrap();
     let ct = &json["calibration"]["crosstalk"][0];
@@ -388,7 +370,7 @@ fn functional_axes_from_the_command_line() {
         "{err}"
     );
     let hip_only = d.join("hip.toml");
-    let o = linkfit(&[
+    succeed(&[
         "calibrate",
         "--model",
         m,
@@ -397,7 +379,6 @@ fn functional_axes_from_the_command_line() {
         "--out",
         &s(&hip_only),
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let o = linkfit(&[
         "fit",
         &s(&wf),
@@ -517,13 +498,13 @@ fn functional_knee_on_a_real_walk() {
     let Some(q) = common::need::data_file("ezc3d-testFiles/Qualisys.c3d") else {
         return;
     };
-    let d = dir("qualisys");
+    let d = temp("functional", "qualisys");
     let m = model_path();
     let m = m.to_str().unwrap();
     let q = q.to_str().unwrap();
     let s = |p: &Path| p.to_str().unwrap().to_string();
     let subject = d.join("subject.toml");
-    let o = linkfit(&[
+    succeed(&[
         "calibrate",
         "--model",
         m,
@@ -532,9 +513,8 @@ fn functional_knee_on_a_real_walk() {
         "--out",
         &s(&subject),
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let out = d.join("out");
-    let o = linkfit(&[
+    succeed(&[
         "fit",
         q,
         "--model",
@@ -544,7 +524,6 @@ fn functional_knee_on_a_real_walk() {
         "--out",
         &s(&out),
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let json: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
     let ct = &json["calibration"]["crosstalk"][0];

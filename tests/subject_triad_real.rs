@@ -10,22 +10,13 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use common::need::data_dir;
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 
+/// `linkfit ARGS…`, which must succeed: its standard output.
 fn linkfit(args: &[&str]) -> String {
-    let o = Command::new(env!("CARGO_BIN_EXE_linkfit"))
-        .args(args)
-        .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "linkfit {args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stdout).into_owned()
+    String::from_utf8_lossy(&common::cli::succeed(args).stdout).into_owned()
 }
 
 /// The paper's triad frame of three points: origin at the centroid, x towards the incenter,
