@@ -54,27 +54,22 @@ pub fn write_to<W: Write>(w: &mut W, trial: &Trial) -> std::io::Result<()> {
     buf.push(b'\n');
     let raw = m.raw_metres();
     w.write_all(&buf)?;
-    crate::rows::write_rows(
-        w,
-        m.n_frames(),
-        || (),
-        |(), f, buf| {
-            push_u64(buf, u64::from(trial.first_frame) + f as u64);
-            buf.push(b',');
-            push_significant(buf, f as f64 / trial.point_rate_hz);
-            for p in &raw[f * n_markers..(f + 1) * n_markers] {
-                if p[0].is_nan() {
-                    buf.extend_from_slice(b",,,");
-                } else {
-                    for &c in p {
-                        buf.push(b',');
-                        push_significant(buf, c);
-                    }
+    crate::rows::write_rows(w, m.n_frames(), |f, buf| {
+        push_u64(buf, u64::from(trial.first_frame) + f as u64);
+        buf.push(b',');
+        push_significant(buf, f as f64 / trial.point_rate_hz);
+        for p in &raw[f * n_markers..(f + 1) * n_markers] {
+            if p[0].is_nan() {
+                buf.extend_from_slice(b",,,");
+            } else {
+                for &c in p {
+                    buf.push(b',');
+                    push_significant(buf, c);
                 }
             }
-            buf.push(b'\n');
-        },
-    )
+        }
+        buf.push(b'\n');
+    })
 }
 
 /// Appends a CSV field, quoted when it must be.

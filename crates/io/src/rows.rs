@@ -29,12 +29,22 @@ use crate::atomic::CHUNK;
 /// Frames in a block of rows formatted on one thread (see the module documentation).
 pub const BLOCK_FRAMES: usize = 256;
 
-/// Writes the rows of frames `0..n_frames` into `w`, in order: `row(state, t, buf)` appends
+/// Writes the rows of frames `0..n_frames` into `w`, in order: `row(t, buf)` appends frame
+/// `t`'s row to `buf`.
+pub fn write_rows<W, R>(w: &mut W, n_frames: usize, row: R) -> std::io::Result<()>
+where
+    W: Write,
+    R: Fn(usize, &mut Vec<u8>) + Sync,
+{
+    write_rows_with(w, n_frames, || (), |(), t, buf| row(t, buf))
+}
+
+/// [`write_rows`] with a scratch value for the rows: `row(state, t, buf)` appends
 /// frame `t`'s row to `buf`, with `state` a scratch value made by `new_state` for each run of
 /// rows on one thread (a block, or the whole table on one thread), so that a row can use a
 /// buffer of its own without allocating; a row must not depend on what an earlier row left
 /// in it.
-pub fn write_rows<W, S, N, R>(
+pub fn write_rows_with<W, S, N, R>(
     w: &mut W,
     n_frames: usize,
     new_state: N,
@@ -94,7 +104,7 @@ mod tests {
             .unwrap();
         let mut out = Vec::new();
         pool.install(|| {
-            write_rows(
+            write_rows_with(
                 &mut out,
                 n,
                 String::new,
@@ -144,12 +154,9 @@ mod tests {
                 .build()
                 .unwrap();
             let r = pool.install(|| {
-                write_rows(
-                    &mut Full,
-                    3 * BLOCK_FRAMES,
-                    || (),
-                    |_, t, buf| buf.extend_from_slice(format!("{t}\n").as_bytes()),
-                )
+                write_rows(&mut Full, 3 * BLOCK_FRAMES, |t, buf| {
+                    buf.extend_from_slice(format!("{t}\n").as_bytes())
+                })
             });
             assert_eq!(r.unwrap_err().to_string(), "disk full");
         }

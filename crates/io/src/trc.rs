@@ -249,7 +249,7 @@ where
 
     w.write_all(&buf)?;
     let first_frame = u64::from(layout.first_frame);
-    crate::rows::write_rows(
+    crate::rows::write_rows_with(
         w,
         n_frames,
         || vec![MISSING; n_markers],

@@ -14,6 +14,8 @@
 //! contact excluded from the plates.
 
 use linkfit_io::rows::write_rows;
+
+use super::tables::push_frame_time;
 use std::io::Write;
 
 use serde_json::{json, Value};
@@ -22,14 +24,13 @@ use linkfit_core::dynamics::{Decision, Dynamics, ReactionSource};
 use linkfit_core::estimate::angles::clinical_names;
 use linkfit_core::estimate::Fit;
 use linkfit_data::model::Model;
-use linkfit_io::number::{push_fixed, push_u64};
+use linkfit_io::number::push_fixed;
 
 const FORCE_DECIMALS: u32 = 3;
 const MOMENT_DECIMALS: u32 = 4;
 const POWER_DECIMALS: u32 = 4;
 const COP_DECIMALS: u32 = 5;
 const PER_KG_DECIMALS: u32 = 6;
-const TIME_DECIMALS: u32 = 6;
 
 /// The column prefix of ground reaction `r`: `plate<N>` or `grf_<name>`.
 pub fn reaction_prefix(d: &Dynamics, r: usize) -> String {
@@ -85,47 +86,40 @@ pub fn dynamics_csv(fit: &Fit, d: &Dynamics, w: &mut impl Write) -> std::io::Res
     head.push('\n');
     w.write_all(head.as_bytes())?;
     let per_kg = 1.0 / d.body_mass_kg;
-    write_rows(
-        w,
-        fit.n_frames,
-        || (),
-        |(), t, buf| {
-            push_u64(buf, fit.first_frame as u64 + t as u64);
-            buf.push(b',');
-            push_fixed(buf, fit.time_s(t), TIME_DECIMALS);
-            for j in &d.joints {
-                for (v, dec) in [
-                    (&j.force[t], FORCE_DECIMALS),
-                    (&j.moment[t], MOMENT_DECIMALS),
-                ] {
-                    for k in 0..3 {
-                        push_opt(buf, v.map(|v| v[k]), dec);
-                    }
-                }
-                push_opt(buf, j.power[t], POWER_DECIMALS);
-            }
-            for r in &d.reactions {
+    write_rows(w, fit.n_frames, |t, buf| {
+        push_frame_time(buf, fit, t);
+        for j in &d.joints {
+            for (v, dec) in [
+                (&j.force[t], FORCE_DECIMALS),
+                (&j.moment[t], MOMENT_DECIMALS),
+            ] {
                 for k in 0..3 {
-                    push_opt(buf, Some(r.force[t][k]), FORCE_DECIMALS);
-                }
-                for k in 0..3 {
-                    push_opt(buf, r.cop[t].map(|c| c[k]), COP_DECIMALS);
-                }
-                push_opt(buf, r.free_moment[t], MOMENT_DECIMALS);
-            }
-            for j in &d.joints {
-                if j.kind.is_none() {
-                    continue;
-                }
-                for k in 0..3 {
-                    let m = j.clinical[t].map(|c| c[k]);
-                    push_opt(buf, m, MOMENT_DECIMALS);
-                    push_opt(buf, m.map(|m| m * per_kg), PER_KG_DECIMALS);
+                    push_opt(buf, v.map(|v| v[k]), dec);
                 }
             }
-            buf.push(b'\n');
-        },
-    )
+            push_opt(buf, j.power[t], POWER_DECIMALS);
+        }
+        for r in &d.reactions {
+            for k in 0..3 {
+                push_opt(buf, Some(r.force[t][k]), FORCE_DECIMALS);
+            }
+            for k in 0..3 {
+                push_opt(buf, r.cop[t].map(|c| c[k]), COP_DECIMALS);
+            }
+            push_opt(buf, r.free_moment[t], MOMENT_DECIMALS);
+        }
+        for j in &d.joints {
+            if j.kind.is_none() {
+                continue;
+            }
+            for k in 0..3 {
+                let m = j.clinical[t].map(|c| c[k]);
+                push_opt(buf, m, MOMENT_DECIMALS);
+                push_opt(buf, m.map(|m| m * per_kg), PER_KG_DECIMALS);
+            }
+        }
+        buf.push(b'\n');
+    })
 }
 
 /// Peak (largest positive and most negative) of a series with its frame, `(value, frame)`.

@@ -4,6 +4,8 @@
 //! prints. Distances in metres.
 
 use linkfit_io::rows::write_rows;
+
+use super::tables::push_frame_time;
 use std::fmt::Write as _;
 use std::io::Write;
 
@@ -14,7 +16,6 @@ use linkfit_core::solver::{FrameStatus, GlobalReport, Start};
 use linkfit_data::SolverChoice;
 use linkfit_io::number::{push_fixed, push_u64};
 
-const TIME_DECIMALS: u32 = 6;
 const DIST_DECIMALS: u32 = 6;
 
 fn status_name(s: FrameStatus) -> &'static str {
@@ -47,36 +48,29 @@ pub fn residuals_csv(fit: &Fit, g: &GlobalReport, w: &mut impl Write) -> std::io
     }
     head.push('\n');
     w.write_all(head.as_bytes())?;
-    write_rows(
-        w,
-        g.frames.len(),
-        || (),
-        |(), t, buf| {
-            let f = &g.frames[t];
-            push_u64(buf, fit.first_frame as u64 + t as u64);
+    write_rows(w, g.frames.len(), |t, buf| {
+        let f = &g.frames[t];
+        push_frame_time(buf, fit, t);
+        buf.push(b',');
+        buf.extend_from_slice(status_name(f.status).as_bytes());
+        buf.push(b',');
+        push_u64(buf, f.iterations as u64);
+        buf.push(b',');
+        buf.extend_from_slice(start_name(f.start).as_bytes());
+        buf.push(b',');
+        push_u64(buf, f.markers_used as u64);
+        buf.push(b',');
+        if let Some(r) = f.rms_m {
+            push_fixed(buf, r, DIST_DECIMALS);
+        }
+        for i in 0..g.markers.len() {
             buf.push(b',');
-            push_fixed(buf, fit.time_s(t), TIME_DECIMALS);
-            buf.push(b',');
-            buf.extend_from_slice(status_name(f.status).as_bytes());
-            buf.push(b',');
-            push_u64(buf, f.iterations as u64);
-            buf.push(b',');
-            buf.extend_from_slice(start_name(f.start).as_bytes());
-            buf.push(b',');
-            push_u64(buf, f.markers_used as u64);
-            buf.push(b',');
-            if let Some(r) = f.rms_m {
+            if let Some(r) = g.residual(t, i) {
                 push_fixed(buf, r, DIST_DECIMALS);
             }
-            for i in 0..g.markers.len() {
-                buf.push(b',');
-                if let Some(r) = g.residual(t, i) {
-                    push_fixed(buf, r, DIST_DECIMALS);
-                }
-            }
-            buf.push(b'\n');
-        },
-    )
+        }
+        buf.push(b'\n');
+    })
 }
 
 fn stats(s: &ErrorStats) -> Value {

@@ -3,12 +3,14 @@
 //! and the `step3` object of `summary.json`.
 
 use linkfit_io::rows::write_rows;
+
+use super::tables::push_frame_time;
 use std::io::Write;
 
 use serde_json::{json, Map, Value};
 
 use linkfit_core::estimate::{EulerAngles, Fit, FrameKind, Kinematics, Sequence};
-use linkfit_io::number::{push_fixed, push_u64};
+use linkfit_io::number::push_fixed;
 
 /// Decimals of angles in degrees.
 const DEG_DECIMALS: u32 = 6;
@@ -78,33 +80,26 @@ pub fn kinematics_angles_csv(
         }
         None => buf.extend_from_slice(b",,,"),
     };
-    write_rows(
-        w,
-        fit.n_frames,
-        || (),
-        |(), t, buf| {
-            push_u64(buf, fit.first_frame as u64 + t as u64);
-            buf.push(b',');
-            push_fixed(buf, fit.time_s(t), 6);
-            for s in &kin.segments {
-                let e = s
-                    .poses
-                    .pose(t)
-                    .map(|p| EulerAngles::of(&p.rotation, kin.sequence));
-                push3(buf, e.map(|e| [e.phi, e.theta, e.psi]));
-            }
-            for j in &kin.joints {
-                push3(buf, j.euler[t].map(|e| [e.phi, e.theta, e.psi]));
-            }
-            for j in kin.joints.iter().filter(|j| j.kind.is_some()) {
-                push3(buf, j.clinical(t, kin.sequence));
-            }
-            for a in progression {
-                push3(buf, a.values[t]);
-            }
-            buf.push(b'\n');
-        },
-    )
+    write_rows(w, fit.n_frames, |t, buf| {
+        push_frame_time(buf, fit, t);
+        for s in &kin.segments {
+            let e = s
+                .poses
+                .pose(t)
+                .map(|p| EulerAngles::of(&p.rotation, kin.sequence));
+            push3(buf, e.map(|e| [e.phi, e.theta, e.psi]));
+        }
+        for j in &kin.joints {
+            push3(buf, j.euler[t].map(|e| [e.phi, e.theta, e.psi]));
+        }
+        for j in kin.joints.iter().filter(|j| j.kind.is_some()) {
+            push3(buf, j.clinical(t, kin.sequence));
+        }
+        for a in progression {
+            push3(buf, a.values[t]);
+        }
+        buf.push(b'\n');
+    })
 }
 
 /// The `step3` object of `summary.json`: which frames (`"anatomical"` or `"tentative"`), the

@@ -22,7 +22,9 @@ const DEG_DECIMALS: u32 = 6;
 /// Decimals of times in seconds.
 const TIME_DECIMALS: u32 = 6;
 
-fn push_frame_time(buf: &mut Vec<u8>, fit: &Fit, t: usize) {
+/// Appends the two columns every table of a fit begins with: `frame` (the file's frame number)
+/// and `time_s` (from the trial's start).
+pub(crate) fn push_frame_time(buf: &mut Vec<u8>, fit: &Fit, t: usize) {
     push_u64(buf, fit.first_frame as u64 + t as u64);
     buf.push(b',');
     push_fixed(buf, fit.time_s(t), TIME_DECIMALS);
@@ -60,32 +62,27 @@ pub(crate) fn poses_csv_of(
     }
     head.push('\n');
     w.write_all(head.as_bytes())?;
-    write_rows(
-        w,
-        fit.n_frames,
-        || (),
-        |(), t, buf| {
-            push_frame_time(buf, fit, t);
-            for (_, link) in links {
-                match link.pose(t) {
-                    Some(p) => {
-                        for k in 0..3 {
+    write_rows(w, fit.n_frames, |t, buf| {
+        push_frame_time(buf, fit, t);
+        for (_, link) in links {
+            match link.pose(t) {
+                Some(p) => {
+                    for k in 0..3 {
+                        buf.push(b',');
+                        push_fixed(buf, p.origin[k], POS_DECIMALS);
+                    }
+                    for i in 0..3 {
+                        for j in 0..3 {
                             buf.push(b',');
-                            push_fixed(buf, p.origin[k], POS_DECIMALS);
-                        }
-                        for i in 0..3 {
-                            for j in 0..3 {
-                                buf.push(b',');
-                                push_fixed(buf, p.rotation[(i, j)], ROT_DECIMALS);
-                            }
+                            push_fixed(buf, p.rotation[(i, j)], ROT_DECIMALS);
                         }
                     }
-                    None => buf.extend_from_slice(&[b','; 12]),
                 }
+                None => buf.extend_from_slice(&[b','; 12]),
             }
-            buf.push(b'\n');
-        },
-    )
+        }
+        buf.push(b'\n');
+    })
 }
 
 /// Writes `angles.csv`: `frame,time_s`, then `<seg>_phi,<seg>_theta,<seg>_psi` for every
@@ -107,40 +104,35 @@ pub fn angles_csv(fit: &Fit, w: &mut impl Write) -> std::io::Result<()> {
     head.push('\n');
     w.write_all(head.as_bytes())?;
     let deg = 180.0 / std::f64::consts::PI;
-    write_rows(
-        w,
-        fit.n_frames,
-        || (),
-        |(), t, buf| {
-            push_frame_time(buf, fit, t);
-            let segs = fit
-                .segments
-                .iter()
-                .map(|s| s.link.pose(t).map(|p| p.rotation));
-            let joints = fit.joints.iter().map(|j| {
-                match (
-                    fit.segments[j.parent].link.pose(t),
-                    fit.segments[j.child].link.pose(t),
-                ) {
-                    (Some(u), Some(l)) => Some(u.rotation.tr_mul(&l.rotation)),
-                    _ => None,
-                }
-            });
-            for a in segs.chain(joints) {
-                match a {
-                    Some(a) => {
-                        let e = EulerAngles::of(&a, Sequence::Xyz);
-                        for v in [e.phi, e.theta, e.psi] {
-                            buf.push(b',');
-                            push_fixed(buf, v * deg, DEG_DECIMALS);
-                        }
-                    }
-                    None => buf.extend_from_slice(b",,,"),
-                }
+    write_rows(w, fit.n_frames, |t, buf| {
+        push_frame_time(buf, fit, t);
+        let segs = fit
+            .segments
+            .iter()
+            .map(|s| s.link.pose(t).map(|p| p.rotation));
+        let joints = fit.joints.iter().map(|j| {
+            match (
+                fit.segments[j.parent].link.pose(t),
+                fit.segments[j.child].link.pose(t),
+            ) {
+                (Some(u), Some(l)) => Some(u.rotation.tr_mul(&l.rotation)),
+                _ => None,
             }
-            buf.push(b'\n');
-        },
-    )
+        });
+        for a in segs.chain(joints) {
+            match a {
+                Some(a) => {
+                    let e = EulerAngles::of(&a, Sequence::Xyz);
+                    for v in [e.phi, e.theta, e.psi] {
+                        buf.push(b',');
+                        push_fixed(buf, v * deg, DEG_DECIMALS);
+                    }
+                }
+                None => buf.extend_from_slice(b",,,"),
+            }
+        }
+        buf.push(b'\n');
+    })
 }
 
 /// The TRC layout of a fit's computed trajectories (`labels`), in millimetres.
