@@ -407,13 +407,7 @@ pub(crate) fn frames_of_points(
 ) -> Result<SegmentFrames, AnatomyError> {
     use super::frames::MissingReason;
     let source_name = trial.source_name();
-    let named = [
-        ("origin", &def.origin),
-        ("first axis (from)", &def.first.from),
-        ("first axis (to)", &def.first.to),
-        ("second axis (from)", &def.second.from),
-        ("second axis (to)", &def.second.to),
-    ];
+    let named = named_points(def);
     let series: Vec<Vec<Option<Vector3<f64>>>> = named
         .iter()
         .map(|(role, p)| {
@@ -571,6 +565,18 @@ type LocalPoint<'a> = dyn Fn(&str, &Point) -> Result<Vector3<f64>, AnatomyError>
 
 /// A joint's functional axis in the segment's link frame (unit), or the error naming it.
 type LocalAxis<'a> = dyn Fn(&AxisDef, &str) -> Result<Vector3<f64>, AnatomyError> + 'a;
+
+/// The five points of a frame definition, each with the role errors name it by (`origin`,
+/// `first axis (from)`...).
+fn named_points(def: &AnatomicalFrameDef) -> [(&'static str, &Point); 5] {
+    [
+        ("origin", &def.origin),
+        ("first axis (from)", &def.first.from),
+        ("first axis (to)", &def.first.to),
+        ("second axis (from)", &def.second.from),
+        ("second axis (to)", &def.second.to),
+    ]
+}
 
 /// The anatomical frame of a definition from mean local points (m, link frame) and, for an axis
 /// that is a joint's functional axis, that axis in the link frame.
@@ -908,13 +914,7 @@ fn per_frame_poses(
             .trajectory(p)
             .map_err(|u| u.into_error(source_name.clone(), seg, role, p))
     };
-    let named = [
-        ("origin", &def.origin),
-        ("first axis (from)", &def.first.from),
-        ("first axis (to)", &def.first.to),
-        ("second axis (from)", &def.second.from),
-        ("second axis (to)", &def.second.to),
-    ];
+    let named = named_points(def);
     let series: Vec<Vec<Option<Vector3<f64>>>> = named
         .iter()
         .map(|(role, p)| traj(role, p))
