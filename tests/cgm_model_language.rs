@@ -22,6 +22,38 @@ fn example() -> String {
         .to_string()
 }
 
+/// A fit of `path` by `model` with the subject measurements `params` (`Name=value`) and, if
+/// any, the static trial `static_trial`.
+fn request(path: &str, model: &str, params: &[&str], static_trial: Option<String>) -> FitRequest {
+    let mut req = FitRequest::new(path, model);
+    req.subject_params = params.iter().map(|p| p.to_string()).collect();
+    req.static_trial = static_trial;
+    req
+}
+
+/// Three walks of the data folder fitted with their static trials, as `(name, motion trial,
+/// static trial, measurements)`.
+const WALKS_WITH_STATICS: [(&str, &str, Option<&str>, &[&str]); 3] = [
+    (
+        "pyCGM Movement_trial",
+        "pyCGM/SampleData/Test_Files/Movement_trial.c3d",
+        Some("pyCGM/SampleData/Test_Files/Static_trial.c3d"),
+        &[],
+    ),
+    (
+        "BTKData PiG 3_FF",
+        "BTKData/Input/C3DSamples/PiG/PiG_Motion3_FF.c3d",
+        Some("BTKData/Input/C3DSamples/PiG/PiG_Calibration3_FF.c3d"),
+        &["FlatFoot=1"],
+    ),
+    (
+        "kineticstoolkit walk (KAD, torsion)",
+        "kineticstoolkit/data/walk.c3d",
+        None,
+        &["MarkerDiameter=9.5"],
+    ),
+];
+
 #[test]
 fn virtual_points_reproduce_the_recipes_centres() {
     let Some(root) = common::need::data_dir() else {
@@ -46,12 +78,10 @@ fn virtual_points_reproduce_the_recipes_centres() {
         ),
     ] {
         let path = root.join(file).display().to_string();
-        let mut builtin = FitRequest::new(path.clone(), "cgm1-lower-body");
-        builtin.subject_params = params.iter().map(|s| s.to_string()).collect();
+        let builtin = request(&path, "cgm1-lower-body", params, None);
         let b = pipeline::run(&builtin).unwrap_or_else(|e| panic!("{name}: {e}"));
         let run = &b.conventional.as_ref().unwrap().run;
-        let mut generic = FitRequest::new(path, example());
-        generic.subject_params = builtin.subject_params.clone();
+        let generic = request(&path, &example(), params, None);
         let g = pipeline::run(&generic).unwrap_or_else(|e| panic!("{name}: {e}"));
         let tr = &g.trial;
         for (i, side) in ["L", "R"].iter().enumerate() {
@@ -309,29 +339,14 @@ fn the_clinical_convention_states_plug_in_gaits_angles() {
     let mut md = String::from(
         "| trial | joint | frames | max |Δ| vs the built-in (°) |\n|---|---|---:|---:|\n",
     );
-    for (name, file, st, params) in [
-        (
-            "pyCGM Movement_trial",
-            "pyCGM/SampleData/Test_Files/Movement_trial.c3d",
-            Some("pyCGM/SampleData/Test_Files/Static_trial.c3d"),
-            &[][..],
-        ),
-        (
-            "BTKData PiG 3_FF",
-            "BTKData/Input/C3DSamples/PiG/PiG_Motion3_FF.c3d",
-            Some("BTKData/Input/C3DSamples/PiG/PiG_Calibration3_FF.c3d"),
-            &["FlatFoot=1"][..],
-        ),
-        (
-            "kineticstoolkit walk (KAD, torsion)",
-            "kineticstoolkit/data/walk.c3d",
-            None,
-            &["MarkerDiameter=9.5"][..],
-        ),
-    ] {
-        let mut req = FitRequest::new(root.join(file).display().to_string(), "cgm1-lower-body");
-        req.static_trial = st.map(|s| root.join(s).display().to_string());
-        req.subject_params = params.iter().map(|s| s.to_string()).collect();
+    for (name, file, st, params) in WALKS_WITH_STATICS {
+        let static_trial = st.map(|s| root.join(s).display().to_string());
+        let req = request(
+            &root.join(file).display().to_string(),
+            "cgm1-lower-body",
+            params,
+            static_trial,
+        );
         let f = pipeline::run(&req).unwrap_or_else(|e| panic!("{name}: {e}"));
         let cg = f.conventional.as_ref().unwrap();
         let torsion = cg.subject.tibial_torsion_rad.iter().any(|t| *t != 0.0);
@@ -409,8 +424,7 @@ fn the_clinical_convention_states_plug_in_gaits_angles() {
         ),
     ] {
         let path = root.join(file).display().to_string();
-        let mut breq = FitRequest::new(path.clone(), "cgm1-lower-body");
-        breq.subject_params = params.iter().map(|s| s.to_string()).collect();
+        let breq = request(&path, "cgm1-lower-body", params, None);
         let b = pipeline::run(&breq).unwrap();
         let run = &b.conventional.as_ref().unwrap().run;
         if name.contains("torsion") {
@@ -418,8 +432,7 @@ fn the_clinical_convention_states_plug_in_gaits_angles() {
             let tt = b.conventional.as_ref().unwrap().subject.tibial_torsion_rad;
             assert!(tt.iter().all(|t| t.abs() > 1e-3), "{name}: torsion {tt:?}");
         }
-        let mut greq = FitRequest::new(path, example());
-        greq.subject_params = breq.subject_params.clone();
+        let greq = request(&path, &example(), params, None);
         let g = pipeline::run(&greq).unwrap();
         let kin = g.kinematics.as_ref().unwrap();
         let tr = &g.trial;
@@ -525,35 +538,14 @@ fn the_progression_frame_states_plug_in_gaits_pelvis_angles() {
         return;
     };
     let mut md = String::from("| trial | angle | forward | frames | max |Δ| vs built-in (°) | RMS vs Vicon X / Y / Z (°) |\n|---|---|---|---:|---:|---|\n");
-    for (name, file, st, params) in [
-        (
-            "pyCGM Movement_trial",
-            "pyCGM/SampleData/Test_Files/Movement_trial.c3d",
-            Some("pyCGM/SampleData/Test_Files/Static_trial.c3d"),
-            &[][..],
-        ),
-        (
-            "BTKData PiG 3_FF",
-            "BTKData/Input/C3DSamples/PiG/PiG_Motion3_FF.c3d",
-            Some("BTKData/Input/C3DSamples/PiG/PiG_Calibration3_FF.c3d"),
-            &["FlatFoot=1"][..],
-        ),
-        (
-            "kineticstoolkit walk (KAD, torsion)",
-            "kineticstoolkit/data/walk.c3d",
-            None,
-            &["MarkerDiameter=9.5"][..],
-        ),
-    ] {
+    for (name, file, st, params) in WALKS_WITH_STATICS {
         let path = root.join(file).display().to_string();
-        let mut breq = FitRequest::new(path.clone(), "cgm1-lower-body");
-        breq.static_trial = st.map(|s| root.join(s).display().to_string());
-        breq.subject_params = params.iter().map(|s| s.to_string()).collect();
+        let static_trial = st.map(|s| root.join(s).display().to_string());
+        let breq = request(&path, "cgm1-lower-body", params, static_trial);
         let b = pipeline::run(&breq).unwrap_or_else(|e| panic!("{name}: {e}"));
         let cg = b.conventional.as_ref().unwrap();
         let run = &cg.run;
-        let mut greq = FitRequest::new(path, example());
-        greq.subject_params = params.iter().map(|s| s.to_string()).collect();
+        let greq = request(&path, &example(), params, None);
         let g = pipeline::run(&greq).unwrap_or_else(|e| panic!("{name}: {e}"));
         let prog = g.kinematics.as_ref().unwrap().progression.as_ref().unwrap();
         // The same lab axes as the built-in's (forward, up, right = forward × up).
