@@ -643,23 +643,27 @@ fn the_progression_frame_states_plug_in_gaits_pelvis_angles() {
             .map(|_| ())
             .map_err(|e| e.to_string())
     };
-    let e = load(&text.replacen(
-        "segment = \"pelvis\"\nclinical",
-        "segment = \"pelvic\"\nclinical",
-        1,
-    ))
-    .unwrap_err();
-    assert!(e.contains("no segment named \"pelvic\""), "{e}");
-    let e = load(&text.replacen(
-        "facing = { from = [\"LPSI\", \"RPSI\"]",
-        "facing = { from = []",
-        1,
-    ))
-    .unwrap_err();
-    assert!(e.contains("facing needs markers"), "{e}");
-    let e = load(&text.replacen("name = \"RPelvisAngles\"", "name = \"LPelvisAngles\"", 1))
-        .unwrap_err();
-    assert!(e.contains("defined twice"), "{e}");
+    // (an edit of the file, what the error says)
+    for (from, to, says) in [
+        (
+            "segment = \"pelvis\"\nclinical",
+            "segment = \"pelvic\"\nclinical",
+            "no segment named \"pelvic\"",
+        ),
+        (
+            "facing = { from = [\"LPSI\", \"RPSI\"]",
+            "facing = { from = []",
+            "facing needs markers",
+        ),
+        (
+            "name = \"RPelvisAngles\"",
+            "name = \"LPelvisAngles\"",
+            "defined twice",
+        ),
+    ] {
+        let e = load(&text.replacen(from, to, 1)).unwrap_err();
+        assert!(e.contains(says), "{from} -> {to}: {e}");
+    }
     // A wrap that is not one of the two.
     let e = load(&text.replacen(
         "signs = [1, -1, -1], wrap = \"vicon\"",
@@ -960,25 +964,7 @@ fn bad_feet_are_refused_with_their_reason() {
             .map_err(|e| e.to_string())
     };
     load(&text).unwrap();
-    let e = load(&text.replacen(
-        "normal = [\"LAJC\", \"LKJC\"]",
-        "normal = [\"LKJC\", \"LKJC\"]",
-        1,
-    ))
-    .unwrap_err();
-    assert!(
-        e.contains("point LANK_P: the normal's two points are the same"),
-        "{e}"
-    );
-    let e = load(&text.replacen("raise = \"LSoleDelta\"", "raise = \"LTibialTorsion\"", 1))
-        .unwrap_err();
-    assert!(
-        e.contains("point LHEE_F: raise \"LTibialTorsion\" is not a length measurement"),
-        "{e}"
-    );
-    let e = load(&text.replacen("when = \"FlatFoot\"", "when = \"LSoleDelta\"", 1)).unwrap_err();
-    assert!(e.contains("is not an option measurement"), "{e}");
-    // A functional axis in a static offset's reference, or in the frame it turns.
+    // A functional axis in a static offset's reference: the error names the file too.
     let e = load(&text.replacen(
         "reference = { origin = \"LAJC\", first = { axis = \"x\", from = \"LHEE_F\", to = \"LTOE\" }",
         "reference = { origin = \"LAJC\", first = { axis = \"x\", from = \"LHEE_F\", to = \"LTOE\", functional = \"l_ankle\" }",
@@ -990,65 +976,67 @@ fn bad_feet_are_refused_with_their_reason() {
         "{e}"
     );
     assert!(e.starts_with("f.toml:"), "{e}");
-    let e = load(&text.replacen(
-        "first = { axis = \"x\", from = \"LAJC\", to = \"LTOE\" }",
-        "first = { axis = \"x\", from = \"LAJC\", to = \"LTOE\", functional = \"l_ankle\" }",
-        1,
-    ))
-    .unwrap_err();
-    assert!(
-        e.contains("static_offset: the frame uses joint l_ankle's functional axis"),
-        "{e}"
-    );
-    let e = load(&text.replacen(
-        "keep = [true, true, false]",
-        "keep = [false, false, false]",
-        1,
-    ))
-    .unwrap_err();
-    assert!(e.contains("keeps no angle"), "{e}");
-    let e = load(&text.replacen("sequence = \"zyx\"\nkeep", "sequence = \"zzx\"\nkeep", 1))
-        .unwrap_err();
-    assert!(
-        e.contains("static_offset: sequence \"zzx\" is not one of"),
-        "{e}"
-    );
-    let e = load(&text.replacen("signs = [1, -1] }", "signs = [1] }", 1)).unwrap_err();
-    assert!(e.contains("one name and one sign per kept angle"), "{e}");
-    let e = load(&text.replacen(
-        "names = [\"LStaticPlantFlex\", \"LStaticRotOff\"]",
-        "names = [\"LStaticPlantFlex\", \"LSoleDelta\"]",
-        1,
-    ))
-    .unwrap_err();
-    assert!(
-        e.contains("\"LSoleDelta\" is not an angle measurement"),
-        "{e}"
-    );
-    let e = load(&text.replacen(
-        "per_frame = true\n\n[segment.anatomical.static_offset]",
-        "\n[segment.anatomical.static_offset]",
-        1,
-    ))
-    .unwrap_err();
-    assert!(e.contains("a static offset turns a per-frame frame"), "{e}");
-    let e = load(&text.replacen(
-        "proximal_frame = { origin = \"LKJC\"",
-        "proximal_frame = { origin = \"joint(l_knee)\"",
-        1,
-    ))
-    .unwrap_err();
-    assert!(
-        e.contains("joint l_ankle: proximal_frame: origin: joint(l_knee)"),
-        "{e}"
-    );
-    let e = load(&text.replacen(
-        "sequence = \"zyx\"\nkeep",
-        "sequence = \"zyx\"\nkept = 1\nkeep",
-        1,
-    ))
-    .unwrap_err();
-    assert!(e.contains("unknown field `kept`"), "{e}");
+    // (an edit of the file, what the error says)
+    for (from, to, says) in [
+        (
+            "normal = [\"LAJC\", \"LKJC\"]",
+            "normal = [\"LKJC\", \"LKJC\"]",
+            "point LANK_P: the normal's two points are the same",
+        ),
+        (
+            "raise = \"LSoleDelta\"",
+            "raise = \"LTibialTorsion\"",
+            "point LHEE_F: raise \"LTibialTorsion\" is not a length measurement",
+        ),
+        (
+            "when = \"FlatFoot\"",
+            "when = \"LSoleDelta\"",
+            "is not an option measurement",
+        ),
+        (
+            "first = { axis = \"x\", from = \"LAJC\", to = \"LTOE\" }",
+            "first = { axis = \"x\", from = \"LAJC\", to = \"LTOE\", functional = \"l_ankle\" }",
+            "static_offset: the frame uses joint l_ankle's functional axis",
+        ),
+        (
+            "keep = [true, true, false]",
+            "keep = [false, false, false]",
+            "keeps no angle",
+        ),
+        (
+            "sequence = \"zyx\"\nkeep",
+            "sequence = \"zzx\"\nkeep",
+            "static_offset: sequence \"zzx\" is not one of",
+        ),
+        (
+            "signs = [1, -1] }",
+            "signs = [1] }",
+            "one name and one sign per kept angle",
+        ),
+        (
+            "names = [\"LStaticPlantFlex\", \"LStaticRotOff\"]",
+            "names = [\"LStaticPlantFlex\", \"LSoleDelta\"]",
+            "\"LSoleDelta\" is not an angle measurement",
+        ),
+        (
+            "per_frame = true\n\n[segment.anatomical.static_offset]",
+            "\n[segment.anatomical.static_offset]",
+            "a static offset turns a per-frame frame",
+        ),
+        (
+            "proximal_frame = { origin = \"LKJC\"",
+            "proximal_frame = { origin = \"joint(l_knee)\"",
+            "joint l_ankle: proximal_frame: origin: joint(l_knee)",
+        ),
+        (
+            "sequence = \"zyx\"\nkeep",
+            "sequence = \"zyx\"\nkept = 1\nkeep",
+            "unknown field `kept`",
+        ),
+    ] {
+        let e = load(&text.replacen(from, to, 1)).unwrap_err();
+        assert!(e.contains(says), "{from} -> {to}: {e}");
+    }
 
     // Neither a static trial nor the measurements: the fit names the segment and what is
     // missing.
