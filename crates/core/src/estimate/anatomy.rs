@@ -428,20 +428,8 @@ pub(crate) fn frames_of_points(
     let marker_of = |p: &Point| p.markers().first().and_then(|m| trial.markers.index_of(m));
     let poses = (0..trial.n_frames())
         .map(|t| {
-            let mut at = [Vector3::zeros(); 5];
-            for (k, s) in series.iter().enumerate() {
-                match s[t] {
-                    Some(v) => at[k] = v,
-                    None => {
-                        return Err(marker_of(named[k].1)
-                            .map_or(MissingReason::Collinear, MissingReason::MarkerMissing))
-                    }
-                }
-            }
-            let local = |role: &str, _p: &Point| -> Result<Vector3<f64>, AnatomyError> {
-                let k = named.iter().position(|(r, _)| *r == role).unwrap_or(0);
-                Ok(at[k])
-            };
+            let at = points_in_frame(&series, &named, t, &marker_of)?;
+            let local = |role: &str, _p: &Point| Ok(at_role(&named, &at, role));
             build_frame(def, &local, &no_axis, &degenerate, opts)
                 .map_err(|_| MissingReason::Collinear)
         })
@@ -576,6 +564,32 @@ fn named_points(def: &AnatomicalFrameDef) -> [(&'static str, &Point); 5] {
         ("second axis (from)", &def.second.from),
         ("second axis (to)", &def.second.to),
     ]
+}
+
+/// The positions in frame `t` of a definition's five points (`named`, their trajectories
+/// `series` in the same order), or why the frame has none: the first missing point's first
+/// marker (`marker_of`), or [`MissingReason::Collinear`] for a point without markers.
+fn points_in_frame(
+    series: &[Vec<Option<Vector3<f64>>>],
+    named: &[(&str, &Point); 5],
+    t: usize,
+    marker_of: &dyn Fn(&Point) -> Option<usize>,
+) -> Result<[Vector3<f64>; 5], super::frames::MissingReason> {
+    use super::frames::MissingReason;
+    let mut at = [Vector3::zeros(); 5];
+    for ((slot, s), (_, p)) in at.iter_mut().zip(series).zip(named) {
+        *slot = s.get(t).copied().flatten().ok_or_else(|| {
+            marker_of(p).map_or(MissingReason::Collinear, MissingReason::MarkerMissing)
+        })?;
+    }
+    Ok(at)
+}
+
+/// The position `at` holds for the point playing `role` in `named` (the origin's for an
+/// unknown role).
+fn at_role(named: &[(&str, &Point); 5], at: &[Vector3<f64>; 5], role: &str) -> Vector3<f64> {
+    let k = named.iter().position(|(r, _)| *r == role).unwrap_or(0);
+    at[k]
 }
 
 /// The anatomical frame of a definition from mean local points (m, link frame) and, for an axis
@@ -945,20 +959,8 @@ fn per_frame_poses(
             if let Err(r) = lp {
                 return Err(*r);
             }
-            let mut at = Vec::with_capacity(named.len());
-            for (k, s) in series.iter().enumerate() {
-                match s.get(t).copied().flatten() {
-                    Some(v) => at.push(v),
-                    None => {
-                        return Err(marker_of(named[k].1)
-                            .map_or(MissingReason::Collinear, MissingReason::MarkerMissing))
-                    }
-                }
-            }
-            let local = |role: &str, _p: &Point| -> Result<Vector3<f64>, AnatomyError> {
-                let k = named.iter().position(|(r, _)| *r == role).unwrap_or(0);
-                Ok(at[k])
-            };
+            let at = points_in_frame(&series, &named, t, &marker_of)?;
+            let local = |role: &str, _p: &Point| Ok(at_role(&named, &at, role));
             // A functional axis is fixed in the link frame; this frame's points are global, so
             // the axis is turned by this frame's link pose.
             let rotation = lp.as_ref().map(|p| p.rotation).map_err(|r| *r)?;
