@@ -334,8 +334,13 @@ pub fn output_folders(inputs: &[PathBuf], out_dir: &Path) -> Vec<PathBuf> {
 }
 
 /// `p` made absolute and free of `.` and `..`, following symbolic links as far as the path
-/// exists.
+/// exists; the empty path (the folder of a file named without one) is the current folder.
 fn resolved(p: &Path) -> PathBuf {
+    let p = if p.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        p
+    };
     let abs = std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
     // `.` and `..` lexically first, then the longest existing prefix canonicalised (symbolic
     // links), and the rest appended.
@@ -627,12 +632,7 @@ pub fn pool_subjects(
             continue;
         }
         let folder = input.parent().map(Path::to_path_buf).unwrap_or_default();
-        let here = Path::new(".");
-        let key = resolved(if folder.as_os_str().is_empty() {
-            here
-        } else {
-            &folder
-        });
+        let key = resolved(&folder);
         match groups.iter_mut().find(|(k, ..)| *k == key) {
             Some((.., v)) => v.push(i),
             None => groups.push((key, folder, vec![i])),
