@@ -172,19 +172,16 @@ pub fn compute_vmarkers(
     segments: &[SegmentFit],
     parallel: bool,
 ) -> (Vec<VMarker>, Vec<ErrorStats>) {
-    let jobs: Vec<(usize, usize)> = model
+    let jobs: Vec<(usize, usize, &SegmentFrames)> = model
         .segments
         .iter()
+        .zip(segments)
         .enumerate()
-        .flat_map(|(s, seg)| {
+        .flat_map(|(s, (seg, fit))| {
             seg.markers
                 .iter()
-                .filter_map(move |m| trial.markers.index_of(m).map(|i| (s, i)))
+                .filter_map(move |m| trial.markers.index_of(m).map(|i| (s, i, &fit.link)))
         })
-        .collect();
-    let jobs: Vec<(usize, usize, &SegmentFrames)> = jobs
-        .into_iter()
-        .map(|(s, i)| (s, i, &segments[s].link))
         .collect();
     let vms = vmarkers_of(trial, &jobs, parallel);
     let stats = (0..model.segments.len())
