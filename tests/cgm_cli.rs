@@ -6,7 +6,7 @@
 mod common;
 
 use common::cli::{linkfit, s, succeed};
-use common::lab::{map_markers, rewrite, TURNS};
+use common::lab::{rewrite, says_vertical, turned_copy, TURNS};
 
 use std::path::{Path, PathBuf};
 
@@ -404,19 +404,11 @@ fn a_lab_with_another_vertical_gives_the_same_angles() {
     let base = fit(&motion, &stat);
     let cb = base.conventional.as_ref().unwrap();
     for (up, turn) in TURNS {
-        let turned = |src: &Path, name: &str| {
-            let dst = dir.join(format!("{up}-{name}"));
-            rewrite(src, &dst, |t, _| map_markers(t, turn));
-            dst
-        };
-        let f = fit(&turned(&motion, "motion.c3d"), &turned(&stat, "static.c3d"));
-        assert!(
-            f.notes
-                .iter()
-                .any(|n| n.contains("the lab's vertical in") && n.contains(&format!("is {up}"))),
-            "{up}: {:?}",
-            f.notes
+        let f = fit(
+            &turned_copy(&motion, &dir, up, "motion.c3d", turn),
+            &turned_copy(&stat, &dir, up, "static.c3d", turn),
         );
+        assert!(says_vertical(&f.notes, up), "{up}: {:?}", f.notes);
         let c = f.conventional.as_ref().unwrap();
         let mut compared = 0;
         for i in 0..2 {

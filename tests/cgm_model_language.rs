@@ -1568,16 +1568,12 @@ fn the_example_in_a_lab_with_another_vertical() {
     let mut md =
         String::from("| vertical | frames | max |Δ| vs the Z-up trial (°) |\n|---|---:|---:|\n");
     for (up, turn) in common::lab::TURNS {
-        let turned = |src: &std::path::Path, name: &str| {
-            let dst = dir.join(format!("{up}-{name}"));
-            common::lab::rewrite(src, &dst, |t, _| common::lab::map_markers(t, turn));
-            dst
-        };
-        let f = fit(&turned(&motion, "m.c3d"), &turned(&stat, "s.c3d"));
+        let f = fit(
+            &common::lab::turned_copy(&motion, &dir, up, "m.c3d", turn),
+            &common::lab::turned_copy(&stat, &dir, up, "s.c3d", turn),
+        );
         assert!(
-            f.notes
-                .iter()
-                .any(|n| n.contains("the lab's vertical in") && n.contains(&format!("is {up}"))),
+            common::lab::says_vertical(&f.notes, up),
             "{up}: {:?}",
             f.notes
         );

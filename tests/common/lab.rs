@@ -1,7 +1,8 @@
 //! C3D trials rewritten for a test: any edit of the trial and its parameters ([`rewrite`]),
-//! every marker moved ([`map_markers`]), and the lab turned to another vertical ([`TURNS`]).
+//! every marker moved ([`map_markers`]), and the lab turned to another vertical ([`TURNS`],
+//! [`turned_copy`], [`says_vertical`]).
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use nalgebra::Vector3;
 
@@ -38,3 +39,18 @@ pub const TURNS: [(&str, Turn); 5] = [
     ("-X", |p| Vector3::new(-p.z, p.y, p.x)),
     ("-Z", |p| Vector3::new(p.x, -p.y, -p.z)),
 ];
+
+/// `src` with every marker turned by `turn` (the lab whose vertical is `up`), written as
+/// `dir/UP-NAME`; its path.
+pub fn turned_copy(src: &Path, dir: &Path, up: &str, name: &str, turn: Turn) -> PathBuf {
+    let dst = dir.join(format!("{up}-{name}"));
+    rewrite(src, &dst, |t, _| map_markers(t, turn));
+    dst
+}
+
+/// Whether a fit's `notes` name the lab's vertical as `up`.
+pub fn says_vertical(notes: &[String], up: &str) -> bool {
+    notes
+        .iter()
+        .any(|n| n.contains("the lab's vertical in") && n.contains(&format!("is {up}")))
+}
